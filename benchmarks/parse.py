@@ -68,10 +68,12 @@ def main(argv: list[str] | None = None) -> int:
     failed = 0
     for p in paths:
         data = p.read_bytes()
-        fmt = "eulumdat" if p.suffix.lower() == ".ldt" else "ies"
+        # the registry picks the reader as for any file (the suffix, or the content where it
+        # clearly disagrees); the timed runs then read the bytes with that reader
         try:
+            fmt = usdies.read_profile(p).format
             prof = usdies.read_profile(data, format=fmt)
-        except usdies.ParseError:
+        except usdies.UsdiesError:
             failed += 1
             continue
         blobs.append((fmt, data))

@@ -9,15 +9,24 @@ from __future__ import annotations
 
 from ._version import __version__
 from .bake import BakeChoice, BakeResult, bake_profile, choose_bake
-from .errors import FormatError, LimitError, ParseError, UsdiesError
-from .formats import FORMATS, read_profile, write_ies, write_ldt
+from .errors import FormatError, LimitError, ParseError, UsdiesError, WriteError
+from .formats import (
+    FORMATS,
+    format_for_path,
+    format_names,
+    read_profile,
+    write_ies,
+    write_ldt,
+    write_profile,
+)
 from .photometry import (
     BeamAngles,
     FluxResult,
     beam_angles,
-    declared_flux,
     intensity,
     intensity_at,
+    lamp_flux,
+    luminaire_flux,
     luminous_flux,
     max_intensity,
 )
@@ -76,17 +85,22 @@ __all__ = [
     "Symmetry",
     "Tilt",
     "UsdiesError",
+    "WriteError",
     "__version__",
     "bake_profile",
     "beam_angles",
     "choose_bake",
-    "declared_flux",
+    "format_for_path",
+    "format_names",
     "intensity",
     "intensity_at",
+    "lamp_flux",
+    "luminaire_flux",
     "luminous_flux",
     "make_profile",
     "max_intensity",
     "read_profile",
     "write_ies",
     "write_ldt",
+    "write_profile",
 ]

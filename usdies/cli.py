@@ -16,15 +16,21 @@ from typing import Any, TextIO
 
 from . import __version__
 from .errors import UsdiesError
-from .formats import read_profile
-from .photometry import beam_angles, declared_flux, luminous_flux
+from .formats import FORMATS, format_names, read_profile
+from .photometry import beam_angles, lamp_flux, luminaire_flux, luminous_flux
 from .profile import PhotometricProfile
 
 __all__ = ["main", "profile_summary"]
 
 
 def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
-    """A JSON-ready summary of a profile (what ``usdies inspect --json`` prints per file)."""
+    """A JSON-ready summary of a profile (what ``usdies inspect --json`` prints per file).
+
+    Fluxes are in lumens: ``flux_lm`` the exact integral of the table, ``lamp_flux_lm`` the
+    bare lamps' flux the file declares (:func:`~usdies.photometry.lamp_flux`: the first
+    EULUMDAT lamp set only), ``luminaire_flux_lm`` the luminaire's declared output
+    (:func:`~usdies.photometry.luminaire_flux`: EULUMDAT LORL x lamp flux), None where the
+    file declares none."""
     v, h = p.vertical_angles, p.horizontal_angles
     e = p.eulumdat
     beam = beam_angles(p)
@@ -40,7 +46,8 @@ def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
         "horizontal_angles": {"count": int(h.size), "first": float(h[0]), "last": float(h[-1])},
         "max_candela": p.max_candela,
         "flux_lm": luminous_flux(p).value,
-        "declared_flux_lm": declared_flux(p),
+        "lamp_flux_lm": lamp_flux(p),
+        "luminaire_flux_lm": luminaire_flux(p),
         "beam_angle_deg": {"c0_c180": beam.c0_c180, "c90_c270": beam.c90_c270},
         "field_angle_deg": {"c0_c180": field.c0_c180, "c90_c270": field.c90_c270},
         "lamp_count": p.lamp_count,
@@ -56,7 +63,6 @@ def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
         "luminaire": p.keyword("LUMINAIRE") or (e.luminaire_name if e else None),
         "manufacturer": p.keyword("MANUFAC") or (e.company if e else None),
         "light_output_ratio_percent": e.light_output_ratio if e else None,
-        "lamp_flux_lm": sum(s.flux for s in e.lamp_sets) if e else None,
         "diagnostics": [
             {"code": d.code, "severity": d.severity.value, "line": d.line, "column": d.column,
              "message": d.message}
@@ -77,7 +83,8 @@ def _print_table(s: dict[str, Any], out: TextIO) -> None:
         ("horizontal", f"{ha['count']} angles, {ha['first']:g} to {ha['last']:g} deg"),
         ("max intensity", f"{s['max_candela']:.6g} cd"),
         ("flux", f"{s['flux_lm']:.6g} lm (exact integral)" + (
-            f", declared {s['declared_flux_lm']:.6g} lm" if s["declared_flux_lm"] else "")),
+            f", luminaire {s['luminaire_flux_lm']:.6g} lm declared"
+            if s["luminaire_flux_lm"] else "")),
         ("beam / field", f"{_angles(s['beam_angle_deg'])} / {_angles(s['field_angle_deg'])}"),
         ("lamps", lumens),
         ("candela scale", f"{s['candela_scale']:g}"),
@@ -268,13 +275,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"usdies {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("inspect", help="read photometric files and report what they hold")
-    p.add_argument("files", nargs="+", metavar="FILE", help="IES or EULUMDAT files")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help=" or ".join(f.title for f in FORMATS.values()) + " files")
     p.add_argument("--json", action="store_true",
                    help="one JSON object per file on its own line, for pipelines")
     p.add_argument("--strict", action="store_true",
                    help="fail a file on its first deviation from the format")
-    p.add_argument("--format", choices=("ies", "eulumdat"),
-                   help="read every file as this format (default: by suffix, else content)")
+    p.add_argument("--format", choices=format_names(),
+                   help="read every file as this format (default: by suffix, else content; "
+                        "a file whose content is another format than its suffix says is read "
+                        "as what it is, with a warning)")
     p.set_defaults(run=_cmd_inspect)
     p = sub.add_parser("process", help="bake photometric lights of stages into an output folder")
     p.add_argument("stages", nargs="+", metavar="STAGE")

@@ -14,6 +14,7 @@ __all__ = [
     "LimitError",
     "ParseError",
     "UsdiesError",
+    "WriteError",
 ]
 
 
@@ -65,3 +66,18 @@ class ParseError(UsdiesError):
 
 class LimitError(ParseError):
     """A file exceeds one of usdies' documented limits (size, line length, angle count)."""
+
+
+class WriteError(UsdiesError):
+    """A profile cannot be written in the format asked for (e.g. type A/B photometry as
+    EULUMDAT, which holds type C only, or cd/klm values without a lamp flux above 0 lm).
+
+    Attributes:
+        path: the file that was to be written, or ``None``.
+        message: what the profile holds and what the format needs.
+    """
+
+    def __init__(self, message: str, path: str | os.PathLike[str] | None = None) -> None:
+        self.path = None if path is None else os.fspath(path)
+        self.message = message
+        super().__init__(f"{self.path}: {message}" if self.path else message)

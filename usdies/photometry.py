@@ -26,11 +26,14 @@ from .profile import FloatArray, PhotometricProfile, PhotometricType, Symmetry
 __all__ = [
     "BeamAngles",
     "FluxResult",
-    "ResamplingError",
+    "ResamplingCost",
     "as_type_c",
     "beam_angles",
-    "declared_flux",
+    "closed_planes",
     "intensity",
+    "interp_axis",
+    "lamp_flux",
+    "luminaire_flux",
     "luminous_flux",
     "max_intensity",
     "mean_over_c",
@@ -74,7 +77,7 @@ def _fold(c: FloatArray, profile: PhotometricProfile) -> FloatArray:
     return c
 
 
-def _planes(profile: PhotometricProfile) -> tuple[FloatArray, FloatArray]:
+def closed_planes(profile: PhotometricProfile) -> tuple[FloatArray, FloatArray]:
     """Horizontal angles and rows to interpolate in, closed at 360 for a full 0-360 set."""
     h, table = profile.horizontal_angles, profile.candela
     if profile.symmetry is Symmetry.NONE and h[0] == 0.0 and h[-1] < 360.0:
@@ -83,7 +86,7 @@ def _planes(profile: PhotometricProfile) -> tuple[FloatArray, FloatArray]:
     return h, table
 
 
-def _interp_axis(x: FloatArray, grid: FloatArray) -> tuple[npt.NDArray[np.intp], FloatArray,
+def interp_axis(x: FloatArray, grid: FloatArray) -> tuple[npt.NDArray[np.intp], FloatArray,
                                                           npt.NDArray[np.bool_]]:
     """Cell index, fraction within the cell and inside-mask of `x` on an increasing grid."""
     inside = (x >= grid[0]) & (x <= grid[-1])
@@ -100,12 +103,12 @@ def _bilinear(table: FloatArray, rows: FloatArray, cols: FloatArray, r: FloatArr
 
     With `rotational` the single row holds for every r (a rotationally symmetric profile).
     """
-    ci, ct, c_in = _interp_axis(c, cols)
+    ci, ct, c_in = interp_axis(c, cols)
     if rows.size == 1:
         line = table[0]
         out = line[ci] if cols.size == 1 else line[ci] * (1.0 - ct) + line[ci + 1] * ct
         return np.where(c_in if rotational else c_in & (r == rows[0]), out, 0.0)
-    ri, rt, r_in = _interp_axis(r, rows)
+    ri, rt, r_in = interp_axis(r, rows)
     r1 = np.minimum(ri + 1, rows.size - 1)
     if cols.size == 1:
         out = table[ri, 0] * (1.0 - rt) + table[r1, 0] * rt
@@ -170,7 +173,7 @@ def intensity_at(profile: PhotometricProfile, c_deg: npt.ArrayLike, gamma_deg: n
             out = _bilinear(profile.candela, np.zeros(1), profile.vertical_angles,
                             np.zeros_like(g), g, rotational=True)
         else:
-            h, table = _planes(profile)
+            h, table = closed_planes(profile)
             out = _bilinear(table, h, profile.vertical_angles, _fold(c, profile), g)
     else:
         hh, vv = native_angles(profile, c_deg, gamma_deg)
@@ -257,7 +260,7 @@ def _c_integral(profile: PhotometricProfile) -> FloatArray:
         out: FloatArray = 2.0 * math.pi * table[0]
         return out
     if sym is Symmetry.NONE:
-        h, table = _planes(profile)
+        h, table = closed_planes(profile)
     hr = np.radians(h)
     dh = np.diff(hr)
     trap: FloatArray = ((table[:-1] + table[1:]) * (0.5 * dh)[:, None]).sum(axis=0)
@@ -353,7 +356,7 @@ def luminous_flux(profile: PhotometricProfile, method: str = "exact", *, samples
     Methods:
         exact: the closed-form integral of the bilinear interpolant with its sin(gamma) weight
             on the file's own uneven grid (deterministic; honours every symmetry).
-        monte-carlo: the seed's estimator, `samples` uniform directions on the sphere.
+        monte-carlo: Filament's estimator, `samples` uniform directions on the sphere.
         stratified: jittered samples on a (cos gamma, C) grid, in `replicates` independent runs.
         sobol: scrambled Sobol points (scipy), in `replicates` independent runs.
 
@@ -372,9 +375,33 @@ def luminous_flux(profile: PhotometricProfile, method: str = "exact", *, samples
     return _sampled(profile, method, samples, seed, tilt, rtol, replicates)
 
 
-def declared_flux(profile: PhotometricProfile) -> float | None:
-    """The luminaire flux a EULUMDAT file declares, lumens: LORL / 100 x the first lamp set's
-    flux. None for IES files (they declare only the bare lamps' lumens)."""
+# -- declared fluxes: what the file says, beside what the table integrates to -----------------
+def lamp_flux(profile: PhotometricProfile) -> float | None:
+    """The flux of the bare lamps as the file declares it, lumens (before the luminaire's
+    losses; what relative photometry is normalised to).
+
+    EULUMDAT: the first lamp set's total flux (its magnitude); further lamp sets are
+    alternative equipment for the same luminaire, never summed (as the reader converts cd/klm
+    with the first set only). IES and others: lamp count x lumens per lamp. None for absolute
+    photometry (IES lumens per lamp -1, a negative EULUMDAT lamp count) and whenever the file
+    gives no lumens per lamp (a EULUMDAT file without lamp sets or with 0 lamps).
+    """
+    if profile.lumens_per_lamp is None:
+        return None
+    e = profile.eulumdat
+    if e is not None and e.lamp_sets:
+        return abs(e.lamp_sets[0].flux)
+    return profile.lamp_count * profile.lumens_per_lamp
+
+
+def luminaire_flux(profile: PhotometricProfile) -> float | None:
+    """The luminaire's output as the file declares it, lumens: for EULUMDAT, the light output
+    ratio LORL (percent) / 100 x the first lamp set's flux (its magnitude), the flux that
+    :func:`luminous_flux` of the table should come close to. None for EULUMDAT files without
+    lamp sets and for IES files: LM-63 has no keyword for a luminaire's lumens (vendor
+    keywords such as ``[_TOTALLUMINAIRELUMENS]`` are kept in ``profile.keywords`` but not read
+    as one; in the corpus they appear in radiometric files, where the figure is not lumens).
+    """
     e = profile.eulumdat
     if e is None or not e.lamp_sets:
         return None
@@ -405,7 +432,8 @@ def as_type_c(profile: PhotometricProfile, *, step: float = 0.5) -> PhotometricP
 
     The exact coordinate change (:func:`native_angles`) maps each point of a type C grid with
     `step`-degree spacing in gamma and C (0-360, no symmetry assumed) to the file's own angles,
-    where the intensity is interpolated. :func:`resampling_error` measures what this costs.
+    where the intensity is interpolated. :func:`resampling_error` measures what this costs
+    (a :class:`ResamplingCost`).
     """
     if profile.photometric_type is PhotometricType.C:
         return profile
@@ -433,8 +461,9 @@ def as_type_c(profile: PhotometricProfile, *, step: float = 0.5) -> PhotometricP
 
 
 @dataclass(frozen=True)
-class ResamplingError:
-    """What converting a type A/B profile to type C costs."""
+class ResamplingCost:
+    """What converting a type A/B profile to type C costs (a measurement, not an exception:
+    what :func:`resampling_error` returns)."""
 
     rms: float
     """RMS intensity difference over lit directions, fraction of the peak candela."""
@@ -445,8 +474,9 @@ class ResamplingError:
 
 
 def resampling_error(profile: PhotometricProfile, converted: PhotometricProfile, *,
-                     samples: int = 200_000, seed: int = 0) -> ResamplingError:
-    """Compare a converted profile with its original at uniform random directions."""
+                     samples: int = 200_000, seed: int = 0) -> ResamplingCost:
+    """Compare a converted profile with its original at `samples` uniform random directions
+    (the same `seed` gives the same result): how far the intensities and the flux moved."""
     rng = np.random.default_rng(seed)
     c, g = _sphere_from_unit_square(rng.random(samples), rng.random(samples))
     a = intensity_at(profile, c, g)
@@ -457,7 +487,7 @@ def resampling_error(profile: PhotometricProfile, converted: PhotometricProfile,
     rms = float(np.sqrt(np.mean(d * d))) / peak if d.size else 0.0
     f0 = luminous_flux(profile).value
     f1 = luminous_flux(converted).value
-    return ResamplingError(rms, float(np.abs(b - a).max()) / peak,
+    return ResamplingCost(rms, float(np.abs(b - a).max()) / peak,
                            (f1 - f0) / f0 if f0 else 0.0)
 
 

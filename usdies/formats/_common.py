@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import math
 import os
 import stat
 from collections.abc import Callable, Sequence
@@ -20,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import LimitError, ParseError, UsdiesError
-from ..profile import Diagnostic, FloatArray, Severity
+from ..profile import Diagnostic, FloatArray, Severity, Tilt
 
 __all__ = [
     "MAX_ANGLES",
@@ -28,9 +29,12 @@ __all__ = [
     "MAX_FILE_BYTES",
     "MAX_LINE_CHARS",
     "MAX_VALUES",
+    "CandelaWords",
     "Reporter",
     "Source",
+    "check_finite",
     "decode_line",
+    "finish_candela",
     "load_source",
     "normalise",
 ]
@@ -229,6 +233,94 @@ def flush_subnormal(rep: Reporter, cand: FloatArray, offset_of: Callable[[int], 
              "floats) read as 0", offset_of(k))
     out: FloatArray = np.where(sub, 0.0, cand)
     return out
+
+
+def check_finite(rep: Reporter, values: FloatArray, tokens: Sequence[bytes], base: int,
+                 offset_of: Callable[[int], int]) -> None:
+    """Raise ParseError at the first NaN or infinity of `values`, the numbers of
+    ``tokens[base:]`` (`offset_of` maps an index into `tokens` to a byte offset)."""
+    if np.isfinite(values).all():
+        return
+    k = base + int(np.argmax(~np.isfinite(values)))
+    rep.fail(f"expected a finite number, found {describe_token(tokens[k])}", offset_of(k),
+             code="not-finite")
+
+
+@dataclass(frozen=True)
+class CandelaWords:
+    """How one format's messages name its intensity values (see :func:`finish_candela`)."""
+
+    value: str
+    """A value in a limit error, before its token: ``"candela value"``, ``"intensity"``."""
+    unit: str
+    """The values' unit after the token: ``""`` (candela) or ``" cd/klm"``."""
+    noun: str
+    """In "<n> negative <noun> value(s) set to 0": ``"candela"``, ``"intensity"``."""
+
+
+def finish_candela(rep: Reporter, values: FloatArray, table: FloatArray, scale: float,
+                   words: CandelaWords, *, tokens: Sequence[bytes], base: int,
+                   offset_of: Callable[[int], int], scale_name: Callable[[], str],
+                   overflow: Callable[[], str], overflow_offset: Callable[[], int] | None = None,
+                   overflow_line: int | None = None, tilt: Tilt | None = None,
+                   tilt_offset: int | None = None) -> FloatArray:
+    """The candela table every reader ends with: `table` x `scale`, checked and cleaned alike.
+
+    `values` are the file's intensity values in file order (value k is token ``base + k`` of
+    `tokens`; `offset_of` maps a token index to a byte offset); `table` holds the same values
+    in the model's (horizontal, vertical) layout, its flat index k reported at token
+    ``base + k`` too. `scale` is the factor, candela per file unit (cd per cd for IES, cd per
+    cd/klm for EULUMDAT), that turns a value into candela. In order:
+
+    1. a `scale` that overflowed (not finite): LimitError ``overflow()`` (at the byte offset
+       ``overflow_offset()``, else at line `overflow_line`), whatever the values (0 x inf is
+       not 0);
+    2. the largest value x `scale` above MAX_CANDELA (1e15 cd): LimitError "<words.value>
+       <token><words.unit> x <scale_name()> is <peak> cd, more than the limit of 1e+15 cd";
+       checked in file order before anything is scaled, so nothing overflows to infinity;
+    3. with `tilt`, its largest factor x that peak above MAX_CANDELA: LimitError at
+       `tilt_offset` (the TILT line);
+    4. scaled (a negative value that overflows becomes -inf, then 0); negative values set to
+       0 with an ERROR ``negative-candela`` diagnostic "<n> negative <words.noun> value(s)
+       set to 0" at the first;
+    5. subnormal values set to 0 (:func:`flush_subnormal`).
+
+    Messages are made only when they are needed (`scale_name` and `overflow` are called then),
+    so the fast path pays nothing for them. Returns a C-contiguous array: `table` itself, not
+    a copy, when `scale` is 1 and there is nothing to clean.
+    """
+    if not math.isfinite(scale):  # each factor is finite: their product overflowed
+        rep.fail(overflow(), None if overflow_offset is None else overflow_offset(),
+                 line=overflow_line, code="too-large", limit=True)
+    k = int(np.argmax(values)) if scale >= 0 else int(np.argmin(values))
+    peak = float(values[k]) * scale  # a Python float: inf on overflow, never a warning
+    if peak > MAX_CANDELA:
+        rep.fail(f"{words.value} {describe_token(tokens[base + k])}{words.unit} x "
+                 f"{scale_name()} is {peak:g} cd, more than the limit of {MAX_CANDELA:g} cd",
+                 offset_of(base + k), code="too-large", limit=True)
+    if tilt is not None and tilt.factors.size and peak > 0:
+        top = float(tilt.factors.max())
+        if peak * top > MAX_CANDELA:
+            where = "TILT=INCLUDE data" if tilt.source == "include" else \
+                f"tilt file {tilt.source}"
+            rep.fail(f"TILT factor {top:g} ({where}) x peak intensity {peak:g} cd is more "
+                     f"than the limit of {MAX_CANDELA:g} cd", tilt_offset, code="too-large",
+                     limit=True)
+    if scale != 1.0:
+        if -1.0 <= scale <= 1.0:  # |value x scale| <= |value|: nothing can overflow
+            cand: FloatArray = table * scale
+        else:
+            with np.errstate(over="ignore"):  # only negative values can overflow: 0 below
+                cand = table * scale
+    else:
+        cand = table if table.flags.c_contiguous else np.ascontiguousarray(table)
+    if (cand < 0).any():
+        k = int(np.argmax(cand.reshape(-1) < 0))
+        rep.note("negative-candela", Severity.ERROR,
+                 f"{int((cand < 0).sum())} negative {words.noun} value(s) set to 0",
+                 offset_of(base + k))
+        cand = np.maximum(cand, 0.0)
+    return flush_subnormal(rep, cand, lambda k: offset_of(base + k))
 
 
 ANGLE_EPS = 1e-6

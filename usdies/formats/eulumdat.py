@@ -14,14 +14,18 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import WriteError
 from ..profile import (
     EulumdatHeader,
     FloatArray,
     LampSet,
     LengthUnit,
+    LuminousOpening,
     Multipliers,
     PhotometricProfile,
     PhotometricType,
@@ -34,17 +38,18 @@ from ..profile import (
 from ._common import (
     ANGLE_EPS,
     MAX_ANGLES,
-    MAX_CANDELA,
     MAX_LINE_CHARS,
     MAX_VALUES,
+    CandelaWords,
     Reporter,
     Source,
     check_angles,
+    check_finite,
     decode_line,
     describe_token,
     empty_message,
+    finish_candela,
     first_non_number,
-    flush_subnormal,
     load_source,
     normalise,
     nth_token,
@@ -53,8 +58,8 @@ from ._common import (
 
 __all__ = ["read_eulumdat", "sniff_eulumdat", "write_ldt"]
 
-SUFFIXES = (".ldt", ".eul")
 _MAX_LAMP_SETS = 20
+_WORDS = CandelaWords(value="intensity", unit=" cd/klm", noun="intensity")
 
 
 def sniff_eulumdat(head: bytes) -> bool:
@@ -200,11 +205,11 @@ class _Reader:
         number = self._text("the luminaire number")
         file_name = self._text("the file name")
         date_user = self._text("the date and user")
-        lum_l = self._float("the luminaire length or diameter (mm)")
-        lum_b = self._float("the luminaire width (mm)")
-        lum_h = self._float("the luminaire height (mm)")
-        area_l = self._float("the luminous area length or diameter (mm)")
-        area_b = self._float("the luminous area width (mm)")
+        luminaire = (self._float("the luminaire length or diameter (mm)"),
+                     self._float("the luminaire width (mm)"),
+                     self._float("the luminaire height (mm)"))
+        area = (self._float("the luminous area length or diameter (mm)"),
+                self._float("the luminous area width (mm)"))
         heights = (self._float("the luminous area height in the C0 plane (mm)"),
                    self._float("the luminous area height in the C90 plane (mm)"),
                    self._float("the luminous area height in the C180 plane (mm)"),
@@ -236,30 +241,27 @@ class _Reader:
         what = "a direct ratio (line {line})"
         ratios = (f(what), f(what), f(what), f(what), f(what), f(what), f(what), f(what),
                   f(what), f(what))
-        return self._data(
-            company=company, ityp=ityp, isym=isym, mc=mc, mc_line=mc_line, dc=dc, ng=ng,
-            ng_line=ng_line, dg=dg, report=report, name=name, number=number,
-            file_name=file_name, date_user=date_user, lum=(lum_l, lum_b, lum_h),
-            area=(area_l, area_b), heights=heights, dff=dff, lor=lor, conv=conv,
-            conv_line=conv_line, mtilt=mtilt, sets=tuple(sets), ratios=ratios)
+        # positional (the names are _Header's fields, in order): built once a file
+        return self._data(_Header(
+            company, ityp, isym, mc, mc_line, dc, ng, ng_line, dg, report, name, number,
+            file_name, date_user, luminaire, area, heights, dff, lor, conv, conv_line, mtilt,
+            tuple(sets), ratios))
 
-    def _data(self, *, company: str, ityp: int, isym: int, mc: int, mc_line: int, dc: float,
-              ng: int, ng_line: int, dg: float, report: str, name: str, number: str,
-              file_name: str, date_user: str, lum: tuple[float, float, float],
-              area: tuple[float, float], heights: tuple[float, ...], dff: float, lor: float,
-              conv: float, conv_line: int, mtilt: float, sets: tuple[LampSet, ...],
-              ratios: tuple[float, ...]) -> PhotometricProfile:
+    def _data(self, h: _Header) -> PhotometricProfile:
+        """The angles and intensities after the header: checked, expanded by the symmetry
+        indicator, converted from cd/klm to candela, and the profile made."""
         rep = self.rep
+        isym, mc, ng = h.isym, h.mc, h.ng
         if isym in (2, 3) and mc % 2:
-            rep.fail(f"Isym {isym} needs an even number of C planes, Mc is {mc}", line=mc_line,
-                     code="bad-count")
+            rep.fail(f"Isym {isym} needs an even number of C planes, Mc is {mc}",
+                     line=h.mc_line, code="bad-count")
         if isym == 4 and mc % 4:
-            rep.fail(f"Isym 4 needs a multiple of 4 C planes, Mc is {mc}", line=mc_line,
+            rep.fail(f"Isym 4 needs a multiple of 4 C planes, Mc is {mc}", line=h.mc_line,
                      code="bad-count")
-        stored = {0: mc, 1: 1, 2: mc // 2 + 1, 3: mc // 2 + 1, 4: mc // 4 + 1}[isym]
+        stored = _stored_planes(isym, mc)
         if stored * ng > MAX_VALUES:
             rep.fail(f"{stored} C planes x {ng} gamma angles is more than the limit of "
-                     f"{MAX_VALUES} values", line=mc_line, code="too-large", limit=True)
+                     f"{MAX_VALUES} values", line=h.mc_line, code="too-large", limit=True)
         body = self.rest
         start = len(self.data) - len(body)
         start_line = self.lineno + 1
@@ -269,126 +271,52 @@ class _Reader:
         trailing = tokens.pop() if len(tokens) > needed else b""
         if len(tokens) < needed:
             rep.fail(f"expected {mc} C angles, {ng} gamma angles and {stored} x {ng} intensities "
-                     f"(Mc on line {mc_line}, Ng on line {ng_line}, Isym {isym}) from line "
+                     f"(Mc on line {h.mc_line}, Ng on line {h.ng_line}, Isym {isym}) from line "
                      f"{start_line} on, found {len(tokens)} values before the end of the file",
                      line=self.data.count(b"\n") + (0 if self.data.endswith(b"\n") else 1),
                      code="truncated")
+
+        def offset_of(k: int) -> int:
+            return self._token_offset(start, k)
+
         values = to_floats(tokens)
         if values is None:
             self._bad(tokens, needed, start)
             raise AssertionError("unreachable")
-        if not np.isfinite(values).all():
-            k = int(np.argmax(~np.isfinite(values)))
-            rep.fail(f"expected a finite number, found {describe_token(tokens[k])}",
-                     self._token_offset(start, k), code="not-finite")
+        check_finite(rep, values, tokens, 0, offset_of)
         if trailing:
             rep.note("trailing-data", Severity.WARNING,
                      f"{len(trailing.split())} value(s) after the intensities ignored",
                      len(self.data) - len(trailing))
         c_all = values[:mc]
         gamma = values[mc:mc + ng]
-        raw = values[mc + ng:].reshape(stored, ng)
-        self._increasing(c_all, start, 0, "C angles", 0.0, 360.0)
-        self._increasing(gamma, start, mc, "gamma angles", 0.0, 180.0)
-        # which planes are stored
-        if isym == 1:
-            horiz = np.array([0.0])
-            sym = Symmetry.ROTATIONAL
-        elif isym == 0:
-            horiz = c_all.copy()
-            sym = horizontal_symmetry(horiz, PhotometricType.C)
-            if sym is not Symmetry.NONE:
-                rep.note("isym0-planes", Severity.WARNING,
-                         f"Isym 0 (no symmetry) but the C planes span only "
-                         f"C{horiz[0]:g}..C{horiz[-1]:g}: read as {sym.value}", line=mc_line)
-        elif isym == 2:
-            horiz = c_all[:stored].copy()
-            sym = Symmetry.BILATERAL_0_180
-        elif isym == 4:
-            horiz = c_all[:stored].copy()
-            sym = Symmetry.QUADRANT
-        else:  # isym 3: stored from C270 through C0 to C90; mirror onto C90..C270
-            c270 = 3 * mc // 4
-            idx = (c270 + np.arange(stored)) % mc
-            planes = c_all[idx]
-            horiz = np.mod(180.0 - planes[::-1], 360.0)
-            horiz[-1] = 270.0 if abs(horiz[-1] - 270.0) < 1e-6 else horiz[-1]
-            steps = np.diff(horiz)
-            if (steps <= ANGLE_EPS).any():
-                # C angles that do not turn through C270, C0, C90 in order: the mirrored
-                # planes would be out of order (and every integral over them wrong)
-                j = int(np.argmax(steps <= ANGLE_EPS))
-                bad = int(idx[stored - 2 - j])
-                more = ", ..." if stored > 8 else ""
-                rep.fail(f"Isym 3 stores the planes from C270 through C0 to C90 (C angles "
-                         f"number {', '.join(str(int(i) + 1) for i in idx[:8])}{more}), but "
-                         f"those listed are C{', C'.join(f'{x:g}' for x in planes[:8])}{more}: "
-                         "mirrored onto C90..C270 they do not increase",
-                         self._token_offset(start, bad), code="angles-not-increasing")
-            raw = raw[::-1]
-            sym = Symmetry.BILATERAL_90_270
-        self._check_planes(horiz, isym, mc_line)
-        # cd/klm -> cd with the first lamp set's total flux: further sets are alternative
-        # equipment for the same luminaire (DIALux, EULUMDAT description), never summed.
-        # A negative lamp count marks absolute photometry: the flux is then the luminaire's.
-        first = sets[0] if sets else None
-        absolute = first is not None and first.count < 0
-        set_flux = abs(first.flux) if first is not None else 1000.0
-        if set_flux == 0:
-            rep.note("bad-lamp-flux", Severity.ERROR,
-                     "the first lamp set's flux is 0 lm; intensities read as cd/klm of 1000 lm",
-                     line=conv_line)
-            set_flux = 1000.0
-        if conv <= 0:
-            rep.note("bad-conversion-factor", Severity.WARNING,
-                     f"conversion factor is {conv:g}; expected > 0, read as 1", line=conv_line)
-            conv = 1.0
-        flux_scale = set_flux / 1000.0
-        scale = flux_scale * conv
-        # checked before scaling, in file order, so that nothing overflows to infinity
-        k = int(np.argmax(values[mc + ng:]))
-        peak = float(values[mc + ng + k]) * scale
-        if peak > MAX_CANDELA:
-            what = (f"the first lamp set's flux {set_flux:g} lm (line 29) / 1000" if first
+        check_angles(rep, c_all, "C angles", 0.0, 360.0, offset_of)
+        check_angles(rep, gamma, "gamma angles", 0.0, 180.0, lambda k: offset_of(mc + k))
+        horiz, table, sym = _expand_planes(rep, h, stored, c_all,
+                                           values[mc + ng:].reshape(stored, ng), offset_of)
+        flux, factor = _cd_per_klm(rep, h)
+        flux_scale = flux / 1000.0
+        scale = flux_scale * factor
+
+        def scale_name() -> str:
+            what = (f"the first lamp set's flux {flux:g} lm (line 29) / 1000" if h.sets
                     else "1000 lm (no lamp sets) / 1000")
-            rep.fail(f"intensity {describe_token(tokens[mc + ng + k])} cd/klm x {what} x the "
-                     f"conversion factor {conv:g} (line {conv_line}) is {peak:g} cd, more than "
-                     f"the limit of {MAX_CANDELA:g} cd", self._token_offset(start, mc + ng + k),
-                     code="too-large", limit=True)
-        if not math.isfinite(scale):  # every intensity is 0, but 0 x inf is not
-            rep.fail(f"the first lamp set's flux {set_flux:g} lm (line 29) / 1000 x the "
-                     f"conversion factor {conv:g} overflows", line=conv_line, code="too-large",
-                     limit=True)
-        with np.errstate(over="ignore"):  # only negative values can overflow: set to 0
-            cand = raw * scale
-        if (cand < 0).any():
-            k = int(np.argmax(cand.reshape(-1) < 0))
-            rep.note("negative-candela", Severity.ERROR,
-                     f"{int((cand < 0).sum())} negative intensity value(s) set to 0",
-                     self._token_offset(start, mc + ng + k))
-            cand = np.maximum(cand, 0.0)
-        cand = flush_subnormal(rep, cand, lambda k: self._token_offset(start, mc + ng + k))
+            return f"{what} x the conversion factor {factor:g} (line {h.conv_line})"
+
+        cand = finish_candela(
+            rep, values[mc + ng:], table, scale, _WORDS, tokens=tokens, base=mc + ng,
+            offset_of=offset_of, scale_name=scale_name,
+            overflow=lambda: f"the first lamp set's flux {flux:g} lm (line 29) / 1000 x the "
+                             f"conversion factor {factor:g} overflows",
+            overflow_line=h.conv_line)
+        first = h.sets[0] if h.sets else None
+        # A negative lamp count marks absolute photometry: the flux is then the luminaire's.
+        absolute = first is not None and first.count < 0
         lamp_count = abs(first.count) if first is not None else 0
-        per_lamp = None if absolute or not lamp_count else set_flux / lamp_count
-        header = EulumdatHeader(
-            company=company, type_indicator=ityp, symmetry_indicator=isym, c_plane_count=mc,
-            c_plane_step=dc, gamma_count=ng, gamma_step=dg, report_number=report,
-            luminaire_name=name, luminaire_number=number, file_name=file_name,
-            date_user=date_user, luminaire_length=lum[0], luminaire_width=lum[1],
-            luminaire_height=lum[2], luminous_length=area[0], luminous_width=area[1],
-            luminous_heights=(heights[0], heights[1], heights[2], heights[3]),
-            downward_flux_fraction=dff, light_output_ratio=lor, conversion_factor=conv,
-            measurement_tilt=mtilt, lamp_sets=sets, direct_ratios=ratios,
-            c_angles=readonly(c_all))
-        # luminous area: width 0 means circular with the length as diameter
-        mean_h = (heights[0] + heights[1] + heights[2] + heights[3]) / 4000.0
-        if area[1] == 0 and area[0] > 0:
-            opening = luminous_opening(-area[0] / 1000.0, -area[0] / 1000.0, mean_h)
-        else:
-            opening = luminous_opening(area[1] / 1000.0, area[0] / 1000.0, mean_h)
-        mult = Multipliers(candela_multiplier=conv, ballast_factor=1.0, ballast_lamp_factor=None,
-                           future_use=None, file_generation_type=None, flux_scale=flux_scale,
-                           scale=scale)
+        per_lamp = None if absolute or not lamp_count else flux / lamp_count
+        mult = Multipliers(candela_multiplier=factor, ballast_factor=1.0,
+                           ballast_lamp_factor=None, future_use=None, file_generation_type=None,
+                           flux_scale=flux_scale, scale=scale)
         return PhotometricProfile(
             format="eulumdat",
             version="EULUMDAT",
@@ -398,7 +326,7 @@ class _Reader:
             candela=readonly(cand),
             symmetry=sym,
             units=LengthUnit.MILLIMETERS,
-            opening=opening,
+            opening=_opening(h),
             lamp_count=lamp_count,
             lumens_per_lamp=per_lamp,
             multipliers=mult,
@@ -406,7 +334,7 @@ class _Reader:
             tilt=None,
             keywords=(),
             labels=(),
-            eulumdat=header,
+            eulumdat=h.model(readonly(c_all), factor),
             source_path=self.src.path,
             content=self.src.data,
             diagnostics=tuple(rep.diagnostics),
@@ -423,21 +351,182 @@ class _Reader:
             self.rep.fail(f"expected a number, found {describe_token(tokens[k])}",
                           self._token_offset(start, k), code="not-a-number")
 
-    def _increasing(self, a: FloatArray, start: int, base: int, what: str, lo: float,
-                    hi: float) -> None:
-        check_angles(self.rep, a, what, lo, hi, lambda k: self._token_offset(start, base + k))
 
-    def _check_planes(self, horiz: FloatArray, isym: int, line: int) -> None:
-        expect = {2: (0.0, 180.0), 3: (90.0, 270.0), 4: (0.0, 90.0)}.get(isym)
-        if expect and (abs(horiz[0] - expect[0]) > 1e-6 or abs(horiz[-1] - expect[1]) > 1e-6):
-            self.rep.note("plane-range", Severity.WARNING,
-                          f"Isym {isym} stores C{expect[0]:g}..C{expect[1]:g}, but the listed "
-                          f"C angles give C{horiz[0]:g}..C{horiz[-1]:g}", line=line)
+class _Header(NamedTuple):
+    """EULUMDAT lines 1 to 27 as read (every field of :class:`EulumdatHeader` but the C
+    angles), with the line numbers that error messages cite.
+
+    A NamedTuple rather than a frozen dataclass (immutable all the same): one is made for
+    every file read, and a frozen dataclass of 24 fields takes some 4 microseconds longer to
+    build."""
+
+    company: str
+    """Line 1: company, data bank and version (text)."""
+    ityp: int
+    """Line 2: type indicator Ityp, 0 to 3 (a code, no unit)."""
+    isym: int
+    """Line 3: symmetry indicator Isym, 0 to 4 (a code, no unit)."""
+    mc: int
+    """Line 4: number of C planes Mc in 0..360 degrees, stored or not (a count)."""
+    mc_line: int
+    """1-based line number of Mc (line 4, a count of lines)."""
+    dc: float
+    """Line 5: distance between C planes Dc, degrees (0 for uneven spacing)."""
+    ng: int
+    """Line 6: number of intensities (gamma angles) per C plane Ng (a count)."""
+    ng_line: int
+    """1-based line number of Ng (line 6, a count of lines)."""
+    dg: float
+    """Line 7: distance between gamma angles Dg, degrees (0 for uneven spacing)."""
+    report: str
+    """Line 8: measurement report number (text)."""
+    name: str
+    """Line 9: luminaire name (text)."""
+    number: str
+    """Line 10: luminaire number (text)."""
+    file_name: str
+    """Line 11: file name as written (text)."""
+    date_user: str
+    """Line 12: date and user (text)."""
+    luminaire: tuple[float, float, float]
+    """Lines 13-15: luminaire length (or diameter), width (0 for round) and height,
+    millimetres."""
+    area: tuple[float, float]
+    """Lines 16-17: luminous area length (or diameter) and width (0 for round), millimetres."""
+    heights: tuple[float, float, float, float]
+    """Lines 18-21: luminous area height in the C0, C90, C180 and C270 planes, millimetres."""
+    dff: float
+    """Line 22: downward flux fraction DFF, percent."""
+    lor: float
+    """Line 23: light output ratio LORL, percent."""
+    conv: float
+    """Line 24: conversion factor for luminous intensities as written, dimensionless (may be
+    <= 0: see :func:`_cd_per_klm`)."""
+    conv_line: int
+    """1-based line number of the conversion factor (line 24, a count of lines)."""
+    mtilt: float
+    """Line 25: tilt of the luminaire during measurement, degrees."""
+    sets: tuple[LampSet, ...]
+    """Lines 26-26f: the lamp sets (flux in lumens, wattage in watts)."""
+    ratios: tuple[float, ...]
+    """Line 27: the 10 direct ratios for room indices 0.6 to 5, dimensionless."""
+
+    def model(self, c_angles: FloatArray, conversion_factor: float) -> EulumdatHeader:
+        """The profile's :class:`EulumdatHeader`: these fields, every C angle of the file
+        (degrees, read-only) and the conversion factor as applied (dimensionless)."""
+        lum, area, h = self.luminaire, self.area, self.heights
+        # positional, in EulumdatHeader's field order: a frozen dataclass of 25 fields builds
+        # in half the time so (3 microseconds a file); test_format_registry checks the order
+        return EulumdatHeader(
+            self.company, self.ityp, self.isym, self.mc, self.dc, self.ng, self.dg,
+            self.report, self.name, self.number, self.file_name, self.date_user,
+            lum[0], lum[1], lum[2], area[0], area[1], (h[0], h[1], h[2], h[3]), self.dff,
+            self.lor, conversion_factor, self.mtilt, self.sets, self.ratios, c_angles)
+
+
+def _stored_planes(isym: int, mc: int) -> int:
+    """How many of the `mc` C planes a file with symmetry indicator `isym` stores (a count)."""
+    if isym == 0:
+        return mc
+    if isym == 1:
+        return 1
+    return mc // 4 + 1 if isym == 4 else mc // 2 + 1
+
+
+def _expand_planes(rep: Reporter, h: _Header, stored: int, c_all: FloatArray, raw: FloatArray,
+                   offset_of: Callable[[int], int]) -> tuple[FloatArray, FloatArray, Symmetry]:
+    """(horizontal angles, degrees; the stored rows in their order; symmetry) of the `stored`
+    planes the symmetry indicator says the file holds. `c_all` holds every C angle of the
+    file, degrees, `raw` the stored rows in file order (cd/klm), `offset_of` maps a token index
+    of the data (C angles first) to a byte offset. Isym 3 data, stored from C270 through C0 to
+    C90, are mirrored onto C90..C270 (the IES convention for that symmetry)."""
+    isym, mc = h.isym, h.mc
+    if isym == 1:
+        horiz = np.array([0.0])
+        sym = Symmetry.ROTATIONAL
+    elif isym == 0:
+        horiz = c_all.copy()
+        sym = horizontal_symmetry(horiz, PhotometricType.C)
+        if sym is not Symmetry.NONE:
+            rep.note("isym0-planes", Severity.WARNING,
+                     f"Isym 0 (no symmetry) but the C planes span only "
+                     f"C{horiz[0]:g}..C{horiz[-1]:g}: read as {sym.value}", line=h.mc_line)
+    elif isym == 2:
+        horiz = c_all[:stored].copy()
+        sym = Symmetry.BILATERAL_0_180
+    elif isym == 4:
+        horiz = c_all[:stored].copy()
+        sym = Symmetry.QUADRANT
+    else:  # isym 3: stored from C270 through C0 to C90; mirror onto C90..C270
+        c270 = 3 * mc // 4
+        idx = (c270 + np.arange(stored)) % mc
+        planes = c_all[idx]
+        horiz = np.mod(180.0 - planes[::-1], 360.0)
+        horiz[-1] = 270.0 if abs(horiz[-1] - 270.0) < 1e-6 else horiz[-1]
+        steps = np.diff(horiz)
+        if (steps <= ANGLE_EPS).any():
+            # C angles that do not turn through C270, C0, C90 in order: the mirrored
+            # planes would be out of order (and every integral over them wrong)
+            j = int(np.argmax(steps <= ANGLE_EPS))
+            bad = int(idx[stored - 2 - j])
+            more = ", ..." if stored > 8 else ""
+            rep.fail(f"Isym 3 stores the planes from C270 through C0 to C90 (C angles "
+                     f"number {', '.join(str(int(i) + 1) for i in idx[:8])}{more}), but "
+                     f"those listed are C{', C'.join(f'{x:g}' for x in planes[:8])}{more}: "
+                     "mirrored onto C90..C270 they do not increase",
+                     offset_of(bad), code="angles-not-increasing")
+        raw = raw[::-1]
+        sym = Symmetry.BILATERAL_90_270
+    expect = {2: (0.0, 180.0), 3: (90.0, 270.0), 4: (0.0, 90.0)}.get(isym)
+    if expect and (abs(horiz[0] - expect[0]) > 1e-6 or abs(horiz[-1] - expect[1]) > 1e-6):
+        rep.note("plane-range", Severity.WARNING,
+                 f"Isym {isym} stores C{expect[0]:g}..C{expect[1]:g}, but the listed "
+                 f"C angles give C{horiz[0]:g}..C{horiz[-1]:g}", line=h.mc_line)
+    return horiz, raw, sym
+
+
+def _cd_per_klm(rep: Reporter, h: _Header) -> tuple[float, float]:
+    """(flux, lumens; conversion factor, dimensionless) that turn the intensities from cd/klm
+    into candela: cd = value x flux / 1000 x factor. With a diagnostic where the header's
+    flux or factor cannot be used as written: a flux of 0 lm is read as 1000 lm (and no lamp
+    set means 1000 lm: the values are candela), a factor <= 0 as 1.
+
+    The first lamp set's total flux (its magnitude) counts: further sets are alternative
+    equipment for the same luminaire (DIALux, EULUMDAT description), never summed."""
+    flux = abs(h.sets[0].flux) if h.sets else 1000.0
+    if flux == 0:
+        rep.note("bad-lamp-flux", Severity.ERROR,
+                 "the first lamp set's flux is 0 lm; intensities read as cd/klm of 1000 lm",
+                 line=h.conv_line)
+        flux = 1000.0
+    conv = h.conv
+    if conv <= 0:
+        rep.note("bad-conversion-factor", Severity.WARNING,
+                 f"conversion factor is {conv:g}; expected > 0, read as 1", line=h.conv_line)
+        conv = 1.0
+    return flux, conv
+
+
+def _opening(h: _Header) -> LuminousOpening:
+    """The luminous opening, metres, from the luminous area (lines 16-21, millimetres): width
+    0 means round, with the length as its diameter; the height is the mean of the four."""
+    area, heights = h.area, h.heights
+    mean_h = (heights[0] + heights[1] + heights[2] + heights[3]) / 4000.0
+    if area[1] == 0 and area[0] > 0:
+        return luminous_opening(-area[0] / 1000.0, -area[0] / 1000.0, mean_h)
+    return luminous_opening(area[1] / 1000.0, area[0] / 1000.0, mean_h)
 
 
 # -- writer --------------------------------------------------------------------------------------
-def _full_planes(profile: PhotometricProfile) -> tuple[int, FloatArray, FloatArray]:
-    """(Isym, every C angle in 0..360, the stored planes' rows in file order)."""
+def _read_from(profile: PhotometricProfile) -> str:
+    """Words naming where a profile was read from, for messages ("" when not from a file)."""
+    return f" (read from {profile.source_path})" if profile.source_path else ""
+
+
+def _full_planes(profile: PhotometricProfile, path: str | os.PathLike[str]) -> \
+        tuple[int, FloatArray, FloatArray]:
+    """(Isym, every C angle in 0..360, the stored planes' rows in file order); WriteError
+    naming `path` when the profile's symmetry has no EULUMDAT form."""
     h = profile.horizontal_angles
     cand = profile.candela
     sym = profile.symmetry
@@ -468,8 +557,9 @@ def _full_planes(profile: PhotometricProfile) -> tuple[int, FloatArray, FloatArr
         if c.size == 1:
             return 1, np.array([0.0]), rows
         return 0, c, rows
-    raise ValueError(f"{profile.source_path or 'profile'}: symmetry {sym.value} cannot be "
-                     "written as EULUMDAT (its horizontal angles cover no EULUMDAT symmetry)")
+    raise WriteError(f"the profile{_read_from(profile)} has symmetry {sym.value}, which cannot "
+                     "be written as EULUMDAT (its horizontal angles cover no EULUMDAT "
+                     "symmetry)", path)
 
 
 def _plane_index(profile: PhotometricProfile, c: float) -> int:
@@ -494,11 +584,16 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
     Values read back equal to within floating-point rounding of the cd/klm conversion. A
     closing C360 plane is dropped (EULUMDAT has none: C360 is C0), so a file whose 360 plane
     differs from its 0 plane reads back with the 0 plane there.
+
+    Raises:
+        WriteError: the profile has no EULUMDAT form (type A or B photometry, a PARTIAL
+            horizontal range, lamp lumens of 0 or less); nothing is written.
     """
     if profile.photometric_type is not PhotometricType.C:
-        raise ValueError("EULUMDAT holds type C photometry only; convert with "
-                         "usdies.photometry.as_type_c first")
-    isym, full, rows = _full_planes(profile)
+        raise WriteError(f"EULUMDAT holds type C photometry only, the profile"
+                         f"{_read_from(profile)} is type {profile.photometric_type.name}; "
+                         "convert it with usdies.photometry.as_type_c first", path)
+    isym, full, rows = _full_planes(profile, path)
     e = profile.eulumdat
     if profile.lumens_per_lamp is None:
         count, flux = -1, 1000.0
@@ -506,7 +601,9 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
         count = max(profile.lamp_count, 1)
         flux = count * profile.lumens_per_lamp
     if not flux > 0:
-        raise ValueError("lamp flux must be > 0 to write cd/klm")
+        raise WriteError(f"the lamp flux must be > 0 lm to write cd/klm, the profile"
+                         f"{_read_from(profile)} has {count} lamp(s) of "
+                         f"{profile.lumens_per_lamp:g} lm", path)
     kw = profile.keyword_dict()
     gamma = profile.vertical_angles
 

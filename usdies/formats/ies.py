@@ -12,7 +12,6 @@ and 2002, the file generation type in 2019, which is recorded and never multipli
 
 from __future__ import annotations
 
-import math
 import os
 import re
 
@@ -38,14 +37,16 @@ from ._common import (
     MAX_CANDELA,
     MAX_LINE_CHARS,
     MAX_VALUES,
+    CandelaWords,
     Reporter,
     Source,
     check_angles,
+    check_finite,
     decode_line,
     describe_token,
     empty_message,
+    finish_candela,
     first_non_number,
-    flush_subnormal,
     load_source,
     normalise,
     nth_token,
@@ -53,8 +54,6 @@ from ._common import (
 )
 
 __all__ = ["read_ies", "sniff_ies", "write_ies"]
-
-SUFFIXES = (".ies",)
 
 _VERSION_RE = re.compile(
     r"^\s*(?:IESNA|IES)\s*(?::\s*(?:LM-?63-?)?\s*(\d{2,4})?|(\d{2,4}))?", re.IGNORECASE)
@@ -68,6 +67,7 @@ _SEPARATORS = BLANKS + b","
 _NUMBER = rb"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
 _NUMERIC_LINE_RE = re.compile(rb"^\s*" + _NUMBER + rb"(?:[\s,]+" + _NUMBER + rb")*[\s,]*$")
 _FEET = 0.3048
+_WORDS = CandelaWords(value="candela value", unit="", noun="candela")
 
 
 def sniff_ies(head: bytes) -> bool:
@@ -223,7 +223,7 @@ class _Reader:
         if head is None:
             self._bad_number(idx, idx + 13)
             raise AssertionError("unreachable")
-        self._check_finite(head, idx)
+        check_finite(rep, head, tokens, idx, self._offset)
         lamps = self._int(head[0], idx, "number of lamps")
         if lamps < 0:
             rep.note("negative-lamps", Severity.WARNING,
@@ -268,7 +268,7 @@ class _Reader:
         if values is None:
             self._bad_number(idx, idx + needed)
             raise AssertionError("unreachable")
-        self._check_finite(values, idx)
+        check_finite(rep, values, tokens, idx, self._offset)
         if have > needed:
             extra = tokens[idx + needed:idx + needed + 3]
             rep.note("trailing-data", Severity.WARNING,
@@ -294,23 +294,14 @@ class _Reader:
         old = version in ("LM-63-1986", "LM-63-1991")
         blp = third if old else None
         scale = multiplier * ballast * (third if old else 1.0)
-        what_scale = "multiplier x ballast factor" + (" x ballast-lamp factor" if old else "")
-        if not math.isfinite(scale):  # each is finite: their product overflowed
-            rep.fail(f"candela scale ({what_scale}) is {scale:g}: more than the limit of "
-                     f"{MAX_CANDELA:g} cd once applied", self._offset(idx - 11),
-                     code="too-large", limit=True)
-        self._check_peak(values[nv + nh:], scale, idx + nv + nh, tilt)
-        if scale != 1.0:
-            with np.errstate(over="ignore"):  # only negative values can overflow: set to 0
-                cand = cand * scale
-        if (cand < 0).any():
-            k = int(np.argmax(cand.reshape(-1) < 0))
-            rep.note("negative-candela", Severity.ERROR,
-                     f"{int((cand < 0).sum())} negative candela value(s) set to 0",
-                     self._offset(idx + nv + nh + k))
-            cand = np.maximum(cand, 0.0)
-        base = idx + nv + nh
-        cand = flush_subnormal(rep, cand, lambda k: self._offset(base + k))
+        cand = finish_candela(
+            rep, values[nv + nh:], cand, scale, _WORDS, tokens=tokens, base=idx + nv + nh,
+            offset_of=self._offset, scale_name=lambda: f"candela scale {scale:g}",
+            overflow=lambda: f"candela scale (multiplier x ballast factor"
+                             f"{' x ballast-lamp factor' if old else ''}) is {scale:g}: more "
+                             f"than the limit of {MAX_CANDELA:g} cd once applied",
+            overflow_offset=lambda: self._offset(idx - 11), tilt=tilt,
+            tilt_offset=self.start - 1)
         if scale <= 0:
             rep.note("bad-multiplier", Severity.ERROR,
                      f"candela scale (multiplier x ballast factor) is {scale:g}; expected > 0",
@@ -362,39 +353,11 @@ class _Reader:
         off = nth_token(self.data, self.start, len(self.tokens) - count, _SEPARATORS)
         return self.start if off is None else off
 
-    def _check_peak(self, raw: FloatArray, scale: float, base: int, tilt: Tilt | None) -> None:
-        """LimitError when an intensity (a value of the file, `raw`, in file order, times
-        `scale`), or an intensity times a TILT factor, would exceed MAX_CANDELA; checked
-        before scaling, so nothing overflows to infinity."""
-        k = int(np.argmax(raw)) if scale >= 0 else int(np.argmin(raw))
-        peak = float(raw[k]) * scale  # a Python float: inf on overflow, never a warning
-        if peak > MAX_CANDELA:
-            self.rep.fail(f"candela value {describe_token(self.tokens[base + k])} x candela "
-                          f"scale {scale:g} is {peak:g} cd, more than the limit of "
-                          f"{MAX_CANDELA:g} cd", self._offset(base + k), code="too-large",
-                          limit=True)
-        if tilt is not None and tilt.factors.size and peak > 0:
-            top = float(tilt.factors.max())
-            if peak * top > MAX_CANDELA:
-                where = "TILT=INCLUDE data" if tilt.source == "include" else \
-                    f"tilt file {tilt.source}"
-                self.rep.fail(f"TILT factor {top:g} ({where}) x peak intensity {peak:g} cd is "
-                              f"more than the limit of {MAX_CANDELA:g} cd", self.start - 1,
-                              code="too-large", limit=True)
-
     def _bad_number(self, lo: int, hi: int) -> None:
         k = first_non_number(self.tokens, lo, hi)
         if k is not None:
             self.rep.fail(f"expected a number, found {describe_token(self.tokens[k])}",
                           self._offset(k), code="not-a-number")
-
-    def _check_finite(self, values: FloatArray, base: int) -> None:
-        bad = ~np.isfinite(values)
-        if bad.any():
-            k = int(np.argmax(bad))
-            token = describe_token(self.tokens[base + k])
-            self.rep.fail(f"expected a finite number, found {token}", self._offset(base + k),
-                          code="not-finite")
 
     def _int(self, value: float, k: int, what: str, minimum: int | None = None,
              maximum: int | None = None) -> int:
@@ -456,7 +419,7 @@ class _Reader:
         if vals is None:
             self._bad_number(idx, idx + 2 * count)
             raise AssertionError("unreachable")
-        self._check_finite(vals, idx)
+        check_finite(rep, vals, tokens, idx, self._offset)
         angles, factors = vals[:count], vals[count:]
         if count > 1 and (np.diff(angles) <= 0).any():
             k = int(np.argmax(np.diff(angles) <= 0)) + 1
