@@ -1,54 +1,17 @@
-"""Shared test fixtures: the real-profile corpus in ../shared/photometry.
-
-Tests that use the corpus fail (not skip) when CI is set and the corpus is missing, so a CI run
-can never pass by silently testing nothing.
-"""
+"""Shared test fixtures. Helpers that tests import are plain modules beside this one
+(corpus.py: the real-profile corpus; ies_text.py: generated files; scaling.py: complexity
+assertions) and benchmarks/fuzzing.py (the fuzzing engine); pytest puts both folders on
+sys.path (``pythonpath`` in pyproject.toml)."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
-
-ROOT = Path(__file__).resolve().parent.parent
-PHOTOMETRY = Path(os.environ.get("USDIES_PHOTOMETRY", ROOT.parent / "shared" / "photometry"))
-CORPUS = PHOTOMETRY / "corpus"
-EXTRA = PHOTOMETRY / "extra"
-
-
-def _files(folder: Path) -> list[Path]:
-    if not folder.is_dir():
-        return []
-    return sorted(p for p in folder.glob("*/*") if p.is_file() and p.name != "MANIFEST.tsv")
-
-
-def corpus_files() -> list[Path]:
-    """Every photometric file of corpus/ and extra/ (empty when the corpus is missing)."""
-    return _files(CORPUS) + _files(EXTRA)
-
-
-def require_corpus() -> Path:
-    """The corpus folder; fails under CI and skips elsewhere when it is missing."""
-    if not CORPUS.is_dir():
-        msg = f"photometric corpus not found at {PHOTOMETRY}"
-        if os.environ.get("CI"):
-            pytest.fail(msg + " (CI is set: corpus tests must run)")
-        pytest.skip(msg)
-    return CORPUS
+from corpus import require_corpus
 
 
 @pytest.fixture
 def corpus() -> Path:
     """Path of ../shared/photometry/corpus (fails under CI when missing)."""
     return require_corpus()
-
-
-def corpus_file(rel: str) -> Path:
-    """A file of the corpus by its path relative to corpus/ (or extra/)."""
-    require_corpus()
-    for base in (CORPUS, EXTRA):
-        p = base / rel
-        if p.is_file():
-            return p
-    pytest.fail(f"corpus file {rel} is missing")

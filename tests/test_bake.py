@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from conftest import corpus_files, require_corpus
+from corpus import corpus_files, require_corpus
 from scipy import integrate
 
 import usdies
@@ -108,6 +108,16 @@ def test_all_zero_profile_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(UsdiesError, match="every candela value is 0"):
         usdies.bake_profile(p, tmp_path / "z")
     assert not list(tmp_path.iterdir())
+
+
+def test_baking_type_a_light_on_a_single_vertical_angle_is_a_usdies_error(
+        tmp_path: Path) -> None:
+    # found by fuzzing (tests/test_fuzz.py): lit only on the plane V = 89.9, nothing left after
+    # resampling to type C, and the bake divided by that zero peak (ZeroDivisionError)
+    p = usdies.read_profile(b"TILT=NONE\n1 1000 1 1 3 3 2 0 0 0 1 1 0\n89.9\n0 0.2 90\n"
+                            b"1 0 1\n", format="ies")
+    with pytest.raises(UsdiesError, match="no light to bake"):
+        usdies.bake_profile(p, tmp_path / "t", layout="2d", size=8)
 
 
 @pytest.mark.parametrize("suffix,dtype", [(".png", "uint8"), (".png", "uint16"),

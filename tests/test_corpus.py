@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import CORPUS, corpus_file, corpus_files, require_corpus
+from corpus import CORPUS, corpus_file, corpus_files, require_corpus
 
 import usdies
 from usdies import ParseError, PhotometricType, Symmetry

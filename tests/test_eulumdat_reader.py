@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
 import pytest
+from corpus import corpus_files, require_corpus
 from ies_text import ldt_text
 
 import usdies
-from usdies import ParseError, Severity, Symmetry
+from usdies import LimitError, ParseError, Severity, Symmetry
+from usdies.formats.eulumdat import sniff_eulumdat
 
 
 def read(text: str, **kw: object) -> usdies.PhotometricProfile:
@@ -173,8 +176,6 @@ def test_eulumdat_written_as_ies_reads_back_equal(tmp_path: Path) -> None:
 
 
 def test_write_ldt_round_trips_every_corpus_type_c_profile(tmp_path: Path) -> None:
-    from conftest import corpus_files, require_corpus
-
     from usdies.photometry import intensity_at
 
     require_corpus()
@@ -209,3 +210,69 @@ def test_write_ldt_keeps_the_symmetry_indicator(tmp_path: Path) -> None:
         q = usdies.read_profile(tmp_path / "y.ldt", strict=True)
         assert q.eulumdat is not None and q.eulumdat.symmetry_indicator == isym
         assert q == p
+
+
+# -- regressions found by fuzzing (tests/test_fuzz.py): one per crash, its minimal input inline --
+def ldt(*, isym: int = 1, mc: int = 1, c: tuple[float, ...] = (0,),
+        g: tuple[float, ...] = (0, 90), values: tuple[float, ...] = (100, 100),
+        flux: float = 1000, conv: float = 1) -> bytes:
+    """The smallest EULUMDAT file: empty text lines, one lamp set, the given grid."""
+    lines = ["", "1", str(isym), str(mc), "0", str(len(g)), "0", "", "", "", "", "",
+             "0", "0", "0", "0", "0", "0", "0", "0", "0", "100", "100", repr(conv), "0", "1",
+             "1", "", repr(flux), "", "", "0"] + ["0"] * 10
+    lines += [repr(float(x)) for x in (*c, *g, *values)]
+    return ("\n".join(lines) + "\n").encode()
+
+
+def test_a_eulumdat_header_declaring_1e9_c_planes_allocates_nothing() -> None:
+    lines = ["", "1", "0", "1000000000", "0", "3", "0"] + [""] * 5 + ["0"] * 13 + ["1"]
+    lines += ["1", "", "1000", "", "", "0"] + ["0"] * 10 + ["0", "0", "45", "90"]
+    tracemalloc.start()
+    try:
+        with pytest.raises(LimitError, match="at most 100000"):
+            usdies.read_profile("\n".join(lines).encode(), format="eulumdat")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 5_000_000
+
+
+@pytest.mark.parametrize("data", [b"\n9\n9\n9\n9\n1e999\n\n", b"\n9\nInfinity\n\n\n\n\n"],
+                         ids=["infinite-ng", "infinite-isym"])
+def test_sniffing_an_infinite_eulumdat_count_says_not_eulumdat(data: bytes) -> None:
+    # was OverflowError (int(float("inf"))) in sniff_eulumdat, for data of unknown format
+    assert sniff_eulumdat(data) is False
+    with pytest.raises(usdies.FormatError, match="cannot tell the format"):
+        usdies.read_profile(data)
+
+
+def test_eulumdat_intensities_beyond_the_limit_are_a_limit_error() -> None:
+    # 1e308 cd/klm x 1000 lm / 1000: flux inf (seed 2 input 2498)
+    with pytest.raises(LimitError, match=r"intensity '1e\+308' cd/klm") as e:
+        usdies.read_profile(ldt(values=(1e308, 1e308)), format="eulumdat")
+    assert e.value.line == 46
+
+
+def test_eulumdat_lamp_flux_times_conversion_factor_overflow_is_a_limit_error() -> None:
+    # every intensity 0, but 0 x (1e308 x 1e308) is NaN: NaN candela and flux
+    with pytest.raises(LimitError, match="overflows") as e:
+        usdies.read_profile(ldt(values=(0, 0), flux=1e308, conv=1e308), format="eulumdat")
+    assert e.value.line == 24
+
+
+def test_angle_steps_below_the_angle_tolerance_are_a_parse_error() -> None:
+    # 5e-324 degrees is 0 in radians: the flux weights divided 0 by 0 (flux NaN, seed 2
+    # input 16528; the IES one is in test_ies_reader.py)
+    with pytest.raises(ParseError, match="increase by more than 1e-06 degrees: 5e-324"):
+        usdies.read_profile(ldt(g=(0, 5e-324, 90), values=(10, 10, 10)), format="eulumdat")
+
+
+def test_eulumdat_isym3_c_angles_that_do_not_turn_through_c0_are_a_parse_error() -> None:
+    # were mirrored to C170, C180, C150: horizontal angles out of order, negative flux
+    with pytest.raises(ParseError, match="Isym 3 stores the planes") as e:
+        usdies.read_profile(ldt(isym=3, mc=4, c=(0, 10, 20, 30), values=(10,) * 6),
+                            format="eulumdat")
+    assert e.value.line == 46
+    p = usdies.read_profile(ldt(isym=3, mc=4, c=(0, 90, 180, 270), values=(10,) * 6),
+                            format="eulumdat")
+    assert list(p.horizontal_angles) == [90, 180, 270]

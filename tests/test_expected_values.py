@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import pytest
-from conftest import corpus_file
+from corpus import corpus_file
 
 import usdies
 from usdies import LampSet, LengthUnit, PhotometricProfile, PhotometricType, Symmetry

@@ -88,10 +88,19 @@ def test_a_batch_of_bad_files_and_stages_loses_nothing(farm: Path) -> None:
     out = farm / "out"
     stages = [str(farm / n) for n in ("good1.usda", "bad.usda", "brokenref.usda",
                                       "notusd.usda", "missing.usda", "good2.usda")]
-    start = time.monotonic()
-    status = main(["process", *stages, "-o", str(out), "-q", "--report",
-                   str(farm / "report.json")])
-    assert time.monotonic() - start < 60            # a FIFO never blocks the run
+    # a FIFO never blocks the run: were it opened, the run would wait forever, so a watchdog
+    # turns that hang into a failure (no wall-clock figure is asserted: the run takes ~2 s)
+    def hung(_signum: int, _frame: object) -> None:
+        raise AssertionError("usdies process blocked (on the FIFO?) for 300 s")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(300)
+    try:
+        status = main(["process", *stages, "-o", str(out), "-q", "--report",
+                       str(farm / "report.json")])
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
     assert status == 1
     report = json.loads((farm / "report.json").read_text())
     by_stage = {Path(s["stage"]).name: s for s in report["stages"]}

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import io
 import tracemalloc
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 from ies_text import ies_text
+from scaling import python_lines, time_ratio
 
 import usdies
 from usdies import FormatError, LimitError, ParseError, PhotometricType, Severity, Symmetry
@@ -358,3 +360,162 @@ def test_decreasing_angles_are_reversed_with_a_warning() -> None:
 def test_negative_lamp_count_is_read_as_its_magnitude() -> None:
     p = read(ies_text(lamps=-2))
     assert p.lamp_count == 2 and any(d.code == "negative-lamps" for d in p.diagnostics)
+
+
+# -- regressions found by fuzzing (tests/test_fuzz.py): one per crash, its minimal input inline --
+def failing(data: bytes, match: str) -> Callable[[], None]:
+    """A call that reads `data` and must raise a ParseError matching `match`."""
+    def call() -> None:
+        with pytest.raises(ParseError, match=match):
+            read(data)
+    return call
+
+
+@pytest.mark.parametrize("data", [
+    b"TILT=NONE\n1 1000 1 1000000000 1 1 2 0 0 0 1 1 0\n0 1 2\n",        # 10^9 vertical angles
+    b"TILT=NONE\n1 1000 1 100000 100 1 2 0 0 0 1 1 0\n0 1 2\n",          # 10^7 values declared
+    b"TILT=INCLUDE\n1\n100000\n0 1\n",                                    # 10^5 tilt angles
+], ids=["ies-1e9-angles", "ies-1e7-values", "ies-1e5-tilt-angles"])
+def test_a_header_declaring_huge_counts_allocates_nothing(data: bytes) -> None:
+    tracemalloc.start()
+    try:
+        with pytest.raises(ParseError):
+            usdies.read_profile(data, format="ies")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 5_000_000
+
+
+def test_a_numeric_looking_header_line_is_checked_in_linear_time() -> None:
+    # was a hang: "\d+\.?\d*" matched "10" two ways, so a line of numbers that finally fails
+    # to match backtracked 2^40 times (found as input 7541 of seed 2). Twice the numbers take
+    # 2^10 = 1024 times as long when exponential, about as long when linear (checked first,
+    # so that a regression fails here instead of hanging on 40 numbers)
+    def data(n: int) -> bytes:
+        return b" ".join([b"10"] * n) + b" x\n"
+
+    assert time_ratio(failing(data(10), "no TILT= line"),
+                      failing(data(20), "no TILT= line"), repeats=7) < 16
+    with pytest.raises(ParseError, match="no TILT= line"):
+        usdies.read_profile(data(40), format="ies")
+
+
+@pytest.mark.parametrize("data", [
+    lambda blanks: b"[TEST]a" + b" " * blanks + b"b\nTILT=NONE\n",
+    lambda blanks: b"TILT=a" + b" " * blanks + b"b\n",
+], ids=["keyword-line", "tilt-line"])
+def test_keyword_and_tilt_lines_with_long_blank_runs_are_read_in_linear_time(
+        data: Callable[[int], bytes]) -> None:
+    # was quadratic: "(.*?)\s*$" retried the blank run at every character (minutes on 200,000
+    # blanks). 8 times the blanks take 64 times as long when quadratic, at most about 8 times
+    # when linear (checked first, so that a regression fails here instead of running for
+    # minutes)
+    assert time_ratio(failing(data(1_000), "13 numbers"),
+                      failing(data(8_000), "13 numbers"), repeats=7) < 32
+    with pytest.raises(ParseError, match="13 numbers"):
+        usdies.read_profile(data(200_000), format="ies")
+
+
+def test_keyword_values_and_tilt_names_are_still_stripped() -> None:
+    p = usdies.read_profile(b"IESNA:LM-63-2002\n[TEST]   a  b \t\nTILT=  NONE \r\n"
+                            b"1 1000 1 1 1 1 2 0 0 0 1 1 0\n0\n0\n10\n", format="ies")
+    assert p.keyword("TEST") == "a  b" and p.tilt is None
+
+
+@pytest.mark.parametrize("data, where", [
+    # ballast factor 1e308 x candela 10 was inf cd (flux inf, found as seed 1 input 1787)
+    (b"TILT=NONE\n1 1000 1 1 1 1 2 0 0 0 1e308 1 0\n0\n0\n10\n", (5, 1)),
+    # 1e308 cd itself: the flux integral overflowed to inf (seed 2 input 19977)
+    (b"TILT=NONE\n1 1000 1 2 1 1 2 0 0 0 1 1 0\n0 90\n0\n1e308 1e308\n", (5, 1)),
+], ids=["ballast-overflow", "candela-1e308"])
+def test_ies_intensities_beyond_the_limit_are_a_limit_error(
+        data: bytes, where: tuple[int, int]) -> None:
+    with pytest.raises(LimitError, match=r"more than the limit of 1e\+15 cd") as e:
+        usdies.read_profile(data, format="ies")
+    assert (e.value.line, e.value.column) == where and e.value.code == "too-large"
+
+
+def test_negative_candela_overflowing_to_minus_infinity_is_still_set_to_zero() -> None:
+    p = usdies.read_profile(b"TILT=NONE\n1 1000 1e300 2 1 1 2 0 0 0 1 1 0\n0 90\n0\n"
+                            b"-1e10 1e-290\n", format="ies")
+    assert np.isfinite(p.candela).all() and p.candela[0, 0] == 0
+    assert "negative-candela" in {d.code for d in p.diagnostics}
+
+
+def test_angle_steps_below_the_angle_tolerance_are_a_parse_error() -> None:
+    # 5e-324 degrees is 0 in radians: the flux weights divided 0 by 0 (flux NaN, seed 2
+    # input 14638; the EULUMDAT one is in test_eulumdat_reader.py)
+    data = b"TILT=NONE\n1 1000 1 3 1 1 2 0 0 0 1 1 0\n0 5e-324 90\n0\n10 10 10\n"
+    with pytest.raises(ParseError, match="increase by more than 1e-06 degrees: 5e-324"):
+        usdies.read_profile(data, format="ies")
+
+
+def test_negative_tilt_factors_are_set_to_zero() -> None:
+    # a factor of -1 at tilt 0 made the flux negative
+    p = usdies.read_profile(b"TILT=INCLUDE\n1\n2\n0 90\n-1 -1\n1 1000 1 2 1 1 2 0 0 0 1 1 0\n"
+                            b"0 90\n0\n10 10\n", format="ies")
+    assert p.tilt is not None and list(p.tilt.factors) == [0, 0]
+    assert usdies.luminous_flux(p).value == 0
+    assert "negative-tilt-factor" in {d.code for d in p.diagnostics}
+
+
+def test_a_tilt_files_diagnostics_are_kept(tmp_path: Path) -> None:
+    (tmp_path / "a.ies").write_bytes(b"TILT=tilt.dat\n1 1000 1 2 1 1 2 0 0 0 1 1 0\n0 90\n0\n"
+                                     b"10 10\n")
+    (tmp_path / "tilt.dat").write_bytes(b"1\n2\n0 90\n-1 1\n")
+    p = usdies.read_profile(tmp_path / "a.ies")
+    d = next(d for d in p.diagnostics if d.code == "negative-tilt-factor")
+    assert d.line == 1 and "tilt file tilt.dat, line 4" in d.message
+
+
+def test_tilt_factor_times_peak_beyond_the_limit_is_a_limit_error() -> None:
+    # factor 1e300 x 1e10 cd: flux inf
+    with pytest.raises(LimitError, match="TILT factor 1e\\+300"):
+        usdies.read_profile(b"TILT=INCLUDE\n1\n1\n0\n1e300\n1 1000 1 2 1 1 2 0 0 0 1 1 0\n"
+                            b"0 90\n0\n1e10 1e10\n", format="ies")
+
+
+def test_subnormal_intensities_read_as_zero(tmp_path: Path) -> None:
+    # 5e-324 cd underflowed to 0 in the C-mean curve: a 1D bake of error NaN and a maximum
+    # intensity of 0
+    p = usdies.read_profile(b"TILT=NONE\n1 -1 1 1 3 1 2 0 0 0 1 1 0\n89.9\n180 270 345\n"
+                            b"5e-324 0 5e-324\n", format="ies")
+    assert p.max_candela == 0
+    assert "subnormal-candela" in {d.code for d in p.diagnostics}
+    with pytest.raises(usdies.UsdiesError, match="every candela value is 0"):
+        usdies.bake_profile(p, tmp_path / "t", layout="1d")
+
+
+# Reading a large file is linear at C speed: the Python lines run do not grow with the data
+# (no Python loop over its bytes or tokens: under 1 line per 20 tokens added, where such a loop
+# runs several per token), and 8 times the data take well under the 64 times as long of a
+# quadratic path (about 8 times; up to 12 on a loaded machine, once the larger input no longer
+# fits in the caches). How long it takes is a figure of benchmarks/fuzz.py's report
+# (large_inputs_s), not an assertion: a loaded machine stretches it.
+def test_trailing_data_in_a_large_file_is_located_quickly() -> None:
+    # the position of the first trailing token was found byte by byte in Python: 0.75 s on a
+    # 4 MB input (seed 3 input 20905), 1.6 s on this one (8 MB)
+    def data(n: int) -> bytes:
+        return b"TILT=NONE\n1 1000 1 1 1 1 2 0 0 0 1 1 0\n0\n0\n10\n" + b"1.5 " * n
+
+    small, big = data(250_000), data(2_000_000)
+    p = usdies.read_profile(big, format="ies")
+    d = next(d for d in p.diagnostics if d.code == "trailing-data")
+    assert (d.line, d.column) == (6, 1)
+    grown = python_lines(lambda: read(big)) - python_lines(lambda: read(small))
+    assert grown < (2_000_000 - 250_000) / 20
+    assert time_ratio(lambda: read(small), lambda: read(big)) < 32
+
+
+def test_a_bad_number_at_the_end_of_a_large_file_is_located_quickly() -> None:
+    def data(nv: int) -> bytes:   # nv vertical x 20 horizontal angles, the last value 'x'
+        return (b"TILT=NONE\n1 1000 1 %d 20 1 2 0 0 0 1 1 0\n" % nv
+                + b"0 " * (nv + 20 + 20 * nv - 1) + b"x\n")
+
+    with pytest.raises(ParseError, match="expected a number, found 'x'") as e:
+        usdies.read_profile(data(100_000), format="ies")
+    assert (e.value.line, e.value.column) == (3, 2 * (100_020 + 2_000_000 - 1) + 1)
+    small, big = failing(data(10_000), "found 'x'"), failing(data(80_000), "found 'x'")
+    assert python_lines(big) - python_lines(small) < 21 * (80_000 - 10_000) / 20
+    assert time_ratio(small, big) < 32

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from corpus import corpus_files, require_corpus
 from scipy import integrate
 
 import usdies
@@ -250,9 +251,7 @@ def test_conversion_to_type_c_measures_its_error() -> None:
 
 def test_integrated_flux_matches_the_flux_eulumdat_files_declare() -> None:
     """An independent reference: LORL x lamp flux, as the files declare it."""
-    from conftest import corpus_files, require_corpus
-
-    from usdies.photometry import declared_flux
+    from usdies.photometry import luminaire_flux
 
     require_corpus()
     diffs = []
@@ -263,7 +262,7 @@ def test_integrated_flux_matches_the_flux_eulumdat_files_declare() -> None:
             p = usdies.read_profile(path)
         except usdies.ParseError:
             continue
-        declared = declared_flux(p)
+        declared = luminaire_flux(p)
         if declared:
             diffs.append(abs(luminous_flux(p).value - declared) / declared)
     diffs_a = np.array(diffs)
@@ -273,8 +272,6 @@ def test_integrated_flux_matches_the_flux_eulumdat_files_declare() -> None:
 
 
 def test_sobol_with_a_million_samples_agrees_with_exact_on_corpus_profiles() -> None:
-    from conftest import corpus_files, require_corpus
-
     require_corpus()
     files = [p for p in corpus_files() if "corpus" in p.parts][::10]
     checked = 0

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from conftest import ROOT
+from corpus import ROOT
 
 import usdies
 from usdies import PhotometricType, make_profile
