@@ -20,24 +20,17 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 
-VALIDATORS = {
-    "ProfileResolves": "photometric:file is authored and resolves through Ar.",
-    "ProfileReadable": "The profile reads as IES or EULUMDAT without structural errors.",
-    "MaskHasDesiredFlux": "Mask mode authors a positive photometric:desiredFlux.",
-    "AppliedToLight": "PhotometricLightAPI is applied to a light (a prim with LightAPI).",
-    "BakedResultsCurrent": "The photometric:baked:* results exist and match the inputs hash.",
-    "BakedTextureExists": "photometric:baked:texture resolves to an existing image.",
-}
-
 
 def plugin_validators() -> dict[str, object]:
-    info: dict[str, object] = {
-        name: {"doc": doc, "schemaTypes": ["UsdiesPhotometricLightAPI"]}
-        for name, doc in VALIDATORS.items()
-    }
-    # the non-light check must see prims whatever their type: no schemaTypes filter
-    info["AppliedToLight"] = {"doc": VALIDATORS["AppliedToLight"]}
-    info["keywords"] = ["UsdiesValidators"]
+    """plugInfo.json's Validators entry, from usdies.usd.schema (the one list)."""
+    from usdies.usd.schema import TYPE_NAME, VALIDATOR_KEYWORD, VALIDATORS
+
+    info: dict[str, object] = {}
+    for v in VALIDATORS:
+        # a check that must see prims whatever their type has no schemaTypes filter
+        info[v.name] = {"doc": v.doc} if v.any_prim else {"doc": v.doc,
+                                                          "schemaTypes": [TYPE_NAME]}
+    info["keywords"] = [VALIDATOR_KEYWORD]
     return info
 
 
@@ -49,11 +42,13 @@ def generate(out: Path) -> None:
         shutil.copyfile(Path(tmp) / "generatedSchema.usda", out / "generatedSchema.usda")
         info = json.loads("\n".join(line for line in (Path(tmp) / "plugInfo.json").read_text()
                                     .splitlines() if not line.lstrip().startswith("#")))
+    from usdies.usd.schema import VALIDATOR_PLUGIN
+
     (plugin,) = info["Plugins"]
     plugin.update({"LibraryPath": "", "ResourcePath": ".", "Root": "."})
     info["Plugins"].append({
         "Type": "python",
-        "Name": "usdies.usd.validators",  # no Root: two plugins may not share one
+        "Name": VALIDATOR_PLUGIN,  # no Root: two plugins may not share one
         "Info": {"Validators": plugin_validators()},
     })
     (out / "plugInfo.json").write_text(json.dumps(info, indent=4, sort_keys=True) + "\n")

@@ -19,7 +19,8 @@ from pxr import Usd
 
 import usdies
 from usdies.render import gl
-from usdies.render.stage import Render, _camera, _intersect, _meshes, compare, render_stage
+from usdies.render.scene import stage_meshes
+from usdies.render.stage import Render, camera_rays, compare, intersect, render_stage
 from usdies.usd.process import process_stage
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,9 +49,9 @@ def require_gl() -> None:
 def numpy_triangle_ids(stage_path: str) -> np.ndarray:
     """The triangle the numpy renderer's ray sees in each pixel (-1 for none)."""
     stage = Usd.Stage.Open(stage_path)
-    tris, _ = _meshes(stage)
-    origin, dirs = _camera(stage, W, H, tris)
-    _, which = _intersect(origin, dirs.reshape(-1, 3), tris)
+    tris, _ = stage_meshes(stage)
+    origin, dirs = camera_rays(stage, W, H, tris)
+    _, which = intersect(origin, dirs.reshape(-1, 3), tris)
     return which.reshape(H, W)
 
 

@@ -1,18 +1,18 @@
-"""Bake a profile into the texture a renderer samples: the seed's 1D profile, or lat-long 2D.
+"""Bake a profile into the texture a renderer samples: Filament's 1D profile or lat-long 2D.
 
 Layouts (texture coordinates as a shader samples them, linear filtering, clamp in v):
 
 * ``1d``: N x 1 texels; texel i holds the mean over C of I(C, gamma) at
   gamma_i = (i + 0.5) x 180 / N, i.e. the integral over C divided by 2 pi (not a plain average
   of the stored planes, which would weight unevenly spaced or mirrored planes wrongly). A
-  shader looks it up at u = gamma / 180 (the seed's listing 22: acos(cos theta) / pi).
+  shader looks it up at u = gamma / 180 (Filament's listing 22: acos(cos theta) / pi).
 * ``2d``: W x H texels, column i at C = (i + 0.5) x 360 / W (u wraps), row j at
   gamma = (j + 0.5) x 180 / H; row 0 is nearest nadir.
 
 Values are normalised so that ``texel x BakeResult.max_intensity`` is the intensity in candela.
 For 2D that maximum is the profile's peak candela; for 1D it is the peak of the C-mean curve,
 which is what the 1D texture can reproduce: using it keeps the full 0..1 range (every bit of an
-8-bit texture) and keeps ``max_intensity x multiplier`` (the seed's listing 23) the true mean
+8-bit texture) and keeps ``max_intensity x multiplier`` (Filament's listing 23) the true mean
 intensity. The 1D curve integrates to exactly the profile's flux.
 
 The reconstruction error is measured against the full profile, as a renderer would see it:
@@ -42,18 +42,24 @@ from ._image import write_image
 from ._version import __version__
 from .errors import UsdiesError
 from .photometry import (
-    _interp_axis,
     as_type_c,
+    closed_planes,
     intensity_at,
+    interp_axis,
     luminous_flux,
     mean_over_c,
     resampling_error,
 )
 from .profile import FloatArray, PhotometricProfile
 
-__all__ = ["DTYPES", "LAYOUTS", "BakeChoice", "BakeResult", "bake_profile", "choose_bake"]
+__all__ = ["DEFAULT_TOLERANCE", "DTYPES", "LAYOUTS", "BakeChoice", "BakeResult", "bake_profile",
+           "choose_bake", "light_angles", "sample_texture", "texel_lookup"]
 
 LAYOUTS = ("auto", "1d", "2d")
+"""Layouts a bake may ask for (also the schema's photometric:bake:layout tokens)."""
+DEFAULT_TOLERANCE = 0.005
+"""The bake's default tolerance, fraction of the peak candela (also the schema's fallback of
+photometric:bake:tolerance)."""
 DTYPES = ("uint8", "uint16", "half", "float")
 _BYTES = {"uint8": 1, "uint16": 2, "half": 2, "float": 4}
 _SIZES_1D = tuple(2 ** k for k in range(3, 13))          # 8 .. 4096 texels
@@ -154,6 +160,54 @@ def _quantise(x: FloatArray, dtype: str) -> FloatArray:
     return x.astype(np.float32).astype(np.float64)
 
 
+# -- the texture-sampling contract ------------------------------------------------------------
+# One lookup, used by the bake's error measurement and by usdies' renderers alike (and stated
+# for engines in usdies/shaders/photometric.glsl): bilinear, texel centres at (k + 0.5) / size,
+# u (C) wrapping and v (gamma) clamped to the outermost texel centres.
+def light_angles(local: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(gamma, C) in degrees of unit directions (N x 3) in the light's frame: gamma from the
+    light's -Z axis (0..180), C from +X towards +Y (0..360)."""
+    gamma = np.degrees(np.arccos(np.clip(-local[:, 2], -1.0, 1.0)))
+    c = np.mod(np.degrees(np.arctan2(local[:, 1], local[:, 0])), 360.0)
+    return gamma, c
+
+
+def texel_lookup(gamma: FloatArray, c: FloatArray, h: int, w: int) -> tuple[Any, ...]:
+    """Gather indices into the flattened h x w texture and weights of a bilinear lookup at
+    (C, gamma) in degrees: (i00, i01, i10, i11, tu, tv), rows j = gamma, columns i = C."""
+    fv = np.clip(gamma / 180.0 * h - 0.5, 0.0, h - 1.0)
+    j0 = np.minimum(fv.astype(np.intp), h - 1)
+    j1 = np.minimum(j0 + 1, h - 1)
+    fu = c / 360.0 * w - 0.5
+    i0 = np.floor(fu).astype(np.intp)
+    tu = fu - i0
+    i0 %= w
+    i1 = (i0 + 1) % w
+    return j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1, tu, fv - j0
+
+
+def _gather(flat: FloatArray, lookup: tuple[Any, ...]) -> FloatArray:
+    a, b, c, d, tu, tv = lookup
+    top = flat[a] + (flat[b] - flat[a]) * tu
+    bot = flat[c] + (flat[d] - flat[c]) * tu
+    out: FloatArray = top + (bot - top) * tv
+    return out
+
+
+def sample_texture(texels: FloatArray, gamma: FloatArray,
+                   c: FloatArray | None = None) -> FloatArray:
+    """Texture values at vertical angles `gamma` (and horizontal angles `c` for 2D), degrees,
+    as a shader samples the baked texture: a 1D texture is (N,), a 2D one (H, W)."""
+    if texels.ndim == 1:
+        n = texels.size
+        out: FloatArray = np.interp(gamma, _centres(n, 180.0), texels)
+        return out
+    if c is None:
+        raise ValueError("a 2D texture needs horizontal angles")
+    h, w = texels.shape
+    return _gather(texels.reshape(-1), texel_lookup(gamma, c, h, w))
+
+
 class _Evaluator1D:
     """Error of 1D textures against the full profile, O(M) per candidate after a setup."""
 
@@ -167,7 +221,7 @@ class _Evaluator1D:
         self.g = g
         # true rows on the stored planes, weighted by each plane's share of the circle
         _, table, wc = _plane_weights(profile)
-        gi, gt, inside = _interp_axis(g, v)
+        gi, gt, inside = interp_axis(g, v)
         if v.size == 1:
             rows = np.repeat(table[:, :1], g.size, axis=1)
         else:
@@ -196,9 +250,7 @@ class _Evaluator1D:
         if stored is None:
             r = self._curve_at(self.g)
         else:
-            n = stored.size
-            centres = _centres(n, 180.0)
-            r = np.interp(self.g, centres, stored) * self.curve_max
+            r = sample_texture(stored, self.g) * self.curve_max
         lit = (self.row_max > _LIT * self.peak) | (r > _LIT * self.peak)
         w = self.sin * lit
         sq = self.w_total * r * r - 2.0 * r * self.s1 + self.s2
@@ -212,13 +264,12 @@ class _Evaluator1D:
 def _plane_weights(profile: PhotometricProfile) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Stored planes, their rows, and each plane's share of the full circle (trapezoid in C,
     times the symmetry's multiplicity), for errors weighted by solid angle."""
-    from .photometry import _planes
     from .profile import Symmetry
 
     sym = profile.symmetry
     if sym is Symmetry.ROTATIONAL:
         return profile.horizontal_angles, profile.candela, np.array([1.0])
-    h, table = _planes(profile) if sym is Symmetry.NONE else (profile.horizontal_angles,
+    h, table = closed_planes(profile) if sym is Symmetry.NONE else (profile.horizontal_angles,
                                                               profile.candela)
     d = np.diff(h)
     w = np.zeros(h.size)
@@ -250,30 +301,11 @@ class _Evaluator2D:
         c = _centres(w, 360.0)
         return intensity_at(self.profile, c[None, :], g[:, None]) / self.peak
 
-    def _lookup(self, h: int, w: int) -> tuple[Any, ...]:
-        """Gather indices and weights of a bilinear lookup (u wraps, v clamps; texel centres
-        at (k + 0.5) / size) of every test direction in an h x w texture, cached per shape."""
-        key = (h, w)
-        if key not in self._lookups:
-            fv = np.clip(self.g / 180.0 * h - 0.5, 0.0, h - 1.0)
-            j0 = np.minimum(fv.astype(np.intp), h - 1)
-            j1 = np.minimum(j0 + 1, h - 1)
-            fu = self.c / 360.0 * w - 0.5
-            i0 = np.floor(fu).astype(np.intp)
-            tu = fu - i0
-            i0 %= w
-            i1 = (i0 + 1) % w
-            self._lookups[key] = (j0 * w + i0, j0 * w + i1, j1 * w + i0, j1 * w + i1, tu,
-                                  fv - j0)
-        return self._lookups[key]
-
     def error(self, stored: FloatArray) -> tuple[float, float]:
         h, w = stored.shape
-        a, b, c, d, tu, tv = self._lookup(h, w)
-        flat = stored.reshape(-1)
-        top = flat[a] + (flat[b] - flat[a]) * tu
-        bot = flat[c] + (flat[d] - flat[c]) * tu
-        r = (top + (bot - top) * tv) * self.peak
+        if (h, w) not in self._lookups:  # the same test directions for every candidate
+            self._lookups[(h, w)] = texel_lookup(self.g, self.c, h, w)
+        r = _gather(stored.reshape(-1), self._lookups[(h, w)]) * self.peak
         lit = (self.truth > _LIT * self.peak) | (r > _LIT * self.peak)
         wgt = self.sin * lit
         denom = float(wgt.sum())
@@ -297,8 +329,9 @@ def _check(profile: PhotometricProfile, converted: PhotometricProfile | None = N
             "angle, or lit cells narrower than its step); there is no light to bake")
 
 
-def choose_bake(profile: PhotometricProfile, *, layout: str = "auto", tolerance: float = 0.005,
-                size: int | None = None, dtype: str | None = None,
+def choose_bake(profile: PhotometricProfile, *, layout: str = "auto",
+                tolerance: float = DEFAULT_TOLERANCE, size: int | None = None,
+                dtype: str | None = None,
                 dtypes: tuple[str, ...] = DTYPES) -> tuple[BakeChoice, FloatArray]:
     """The texture :func:`bake_profile` would write, and its texels (0..1 before quantising).
 
@@ -388,8 +421,8 @@ _SUFFIX = {"uint8": ".png", "uint16": ".png", "half": ".exr", "float": ".exr"}
 
 
 def bake_profile(profile: PhotometricProfile, path: str | os.PathLike[str], *,
-                 layout: str = "auto", tolerance: float = 0.005, size: int | None = None,
-                 dtype: str | None = None) -> BakeResult:
+                 layout: str = "auto", tolerance: float = DEFAULT_TOLERANCE,
+                 size: int | None = None, dtype: str | None = None) -> BakeResult:
     """Bake `profile` into a texture at `path` (see the module notes for layouts and errors).
 
     Args:

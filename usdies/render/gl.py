@@ -82,7 +82,7 @@ class GLRender:
     illuminance: FloatArray
     """Illuminance on the visible surface, lux, shape (H, W); 0 where no surface is hit."""
     triangle: Any
-    """Index of the visible triangle in usdies.render.stage._meshes' order, -1 for none."""
+    """Index of the visible triangle in usdies.render.scene.stage_meshes order, -1 for none."""
     hit: Any
     """Boolean mask of pixels that see a surface, shape (H, W)."""
 
@@ -98,7 +98,7 @@ class _GLLight:
 
 def _gl_lights(stage: Any) -> list[_GLLight]:
     """The processed photometric lights, from their baked results only."""
-    from .stage import processed_lights
+    from .scene import processed_lights
 
     out = [_GLLight(position, to_local, float(b.intensity), str(b.layout), str(b.texture))
            for _prim, b, position, to_local in processed_lights(stage)]
@@ -106,23 +106,6 @@ def _gl_lights(stage: Any) -> list[_GLLight]:
         raise UsdiesError(f"the GL renderer handles at most {MAX_LIGHTS} lights; the stage "
                           f"has {len(out)}")
     return out
-
-
-def _camera_matrix(stage: Any, tris: FloatArray) -> tuple[FloatArray, float, float]:
-    """Camera-to-world matrix (row vectors, USD's layout), focal length and horizontal
-    aperture (same units): usdies.render.stage._camera's choice of view."""
-    from pxr import Usd, UsdGeom
-
-    cam_prim = next((p for p in stage.Traverse() if p.IsA(UsdGeom.Camera)), None)
-    if cam_prim is not None:
-        cam = UsdGeom.Camera(cam_prim).GetCamera(Usd.TimeCode.Default())
-        return (np.array(cam.transform, dtype=np.float64), float(cam.focalLength),
-                float(cam.horizontalAperture))
-    lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)
-    centre, size = (lo + hi) / 2, float(np.linalg.norm(hi - lo))
-    m = np.eye(4)
-    m[3, :3] = centre + np.array([0.0, 0.0, size])
-    return m, 35.0, 36.0
 
 
 _VERTEX = """
@@ -201,7 +184,7 @@ def render_stage_gl_buffers(stage_path: str, *, width: int, height: int) -> GLRe
     from pxr import Usd
 
     from ..usd.schema import ensure_registered
-    from .stage import _meshes, _read_texture
+    from .scene import read_texture, stage_camera, stage_meshes
 
     if width < 1 or height < 1:
         raise UsdiesError(f"image size must be positive, not {width}x{height}")
@@ -209,11 +192,11 @@ def render_stage_gl_buffers(stage_path: str, *, width: int, height: int) -> GLRe
     stage = Usd.Stage.Open(stage_path)
     if stage is None:
         raise UsdiesError(f"{stage_path}: cannot open the stage")
-    tris, albedo = _meshes(stage)
+    tris, albedo = stage_meshes(stage)
     if tris.shape[0] >= 1 << 24:
         raise UsdiesError("the GL renderer handles fewer than 2^24 triangles")
     lights = _gl_lights(stage)
-    cam, focal, h_ap = _camera_matrix(stage, tris)
+    cam, focal, h_ap = stage_camera(stage, tris)
     v_ap = h_ap * height / width
 
     # the projection equivalent to the numpy rays: camera-space direction (x, y, -1) with
@@ -242,7 +225,7 @@ def render_stage_gl_buffers(stage_path: str, *, width: int, height: int) -> GLRe
     textures: dict[str, FloatArray] = {}
     for lt in lights:
         if lt.texture not in textures:
-            tex = _read_texture(lt.texture)
+            tex = read_texture(lt.texture)
             textures[lt.texture] = tex[:1] if lt.layout == "1d" else tex
 
     ctx = create_context()

@@ -1,7 +1,7 @@
 """Render a processed stage's photometric lights onto its meshes, in numpy.
 
 This is what a downstream engine does with the baked results: for every visible surface point
-the seed's equation 67 for a Lambertian surface,
+Filament's equation 67 for a Lambertian surface,
 
     L = (albedo / pi) x sum over lights of  I(l) x max(0, n . l) / d^2
 
@@ -28,11 +28,13 @@ from typing import Any
 
 import numpy as np
 
+from ..bake import light_angles, sample_texture
 from ..errors import UsdiesError
 from ..profile import FloatArray
+from .scene import processed_lights, read_texture, stage_camera, stage_meshes
 
-__all__ = ["Comparison", "Render", "compare", "false_colour", "render_stage", "tone_map",
-           "write_rgb"]
+__all__ = ["Comparison", "Render", "camera_rays", "compare", "false_colour", "intersect",
+           "render_stage", "tone_map", "write_rgb"]
 
 
 @dataclass(frozen=True)
@@ -60,61 +62,11 @@ class _Light:
     scale: float                  # reference: multiplier x tilt factor
 
 
-def _meshes(stage: Any) -> tuple[FloatArray, FloatArray]:
-    """World-space triangles (T, 3, 3), their albedo (T, 3)."""
-    from pxr import Usd, UsdGeom
-
-    tris: list[FloatArray] = []
-    cols: list[FloatArray] = []
-    time = Usd.TimeCode.Default()
-    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
-        if not prim.IsA(UsdGeom.Mesh):
-            continue
-        mesh = UsdGeom.Mesh(prim)
-        if UsdGeom.Imageable(prim).ComputeVisibility(time) == UsdGeom.Tokens.invisible:
-            continue
-        pts = np.array(mesh.GetPointsAttr().Get(time) or [], dtype=np.float64)
-        counts = list(mesh.GetFaceVertexCountsAttr().Get(time) or [])
-        idx = list(mesh.GetFaceVertexIndicesAttr().Get(time) or [])
-        if pts.size == 0 or not counts:
-            continue
-        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time),
-                     dtype=np.float64)
-        world = pts @ m[:3, :3] + m[3, :3]
-        colour = mesh.GetDisplayColorAttr().Get(time)
-        albedo = np.array(colour[0] if colour else (0.5, 0.5, 0.5), dtype=np.float64)
-        k = 0
-        for n in counts:
-            face = idx[k:k + n]
-            k += n
-            for j in range(1, n - 1):
-                tris.append(world[[face[0], face[j], face[j + 1]]])
-                cols.append(albedo)
-    if not tris:
-        raise UsdiesError("the stage has no meshes to light")
-    return np.stack(tris), np.stack(cols)
-
-
-def _camera(stage: Any, width: int, height: int,
-            tris: FloatArray) -> tuple[FloatArray, FloatArray]:
+def camera_rays(stage: Any, width: int, height: int,
+                tris: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Ray origins (3,) and unit directions (H, W, 3) through pixel centres."""
-    from pxr import Usd, UsdGeom
-
-    time = Usd.TimeCode.Default()
-    cam_prim = next((p for p in stage.Traverse() if p.IsA(UsdGeom.Camera)), None)
-    if cam_prim is not None:
-        cam = UsdGeom.Camera(cam_prim).GetCamera(time)
-        m = np.array(cam.transform, dtype=np.float64)
-        focal = cam.focalLength
-        h_ap = cam.horizontalAperture
-        v_ap = h_ap * height / width
-    else:  # frame the whole scene from +Z
-        lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)
-        centre, size = (lo + hi) / 2, float(np.linalg.norm(hi - lo))
-        m = np.eye(4)
-        m[3, :3] = centre + np.array([0.0, 0.0, size])
-        focal, h_ap = 35.0, 36.0
-        v_ap = h_ap * height / width
+    m, focal, h_ap = stage_camera(stage, tris)
+    v_ap = h_ap * height / width
     xs = ((np.arange(width) + 0.5) / width - 0.5) * h_ap / focal
     ys = (0.5 - (np.arange(height) + 0.5) / height) * v_ap / focal
     d = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None], -np.ones((1, 1))), axis=-1)
@@ -123,7 +75,7 @@ def _camera(stage: Any, width: int, height: int,
     return m[3, :3].copy(), d
 
 
-def _intersect(origin: FloatArray, dirs: FloatArray,
+def intersect(origin: FloatArray, dirs: FloatArray,
                tris: FloatArray) -> tuple[FloatArray, Any]:
     """Nearest triangle hit per ray (Moller-Trumbore): distance (N,) and triangle index (N,)."""
     n = dirs.shape[0]
@@ -146,91 +98,23 @@ def _intersect(origin: FloatArray, dirs: FloatArray,
     return best, which
 
 
-def processed_lights(stage: Any) -> list[tuple[Any, Any, FloatArray, FloatArray]]:
-    """Every photometric light of a processed stage: (prim, its BakedResults, world position,
-    world-to-light rotation (world row vector @ it = the light's frame)). A light without
-    baked results is an error (run usdies process first)."""
-    from pxr import Usd, UsdGeom
-
-    from ..usd import schema as S
-
-    time = Usd.TimeCode.Default()
-    out = []
-    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
-        if not prim.HasAPI(S.API_NAME):
-            continue
-        b = S.baked(prim)
-        if b.intensity is None or b.texture is None or b.layout is None:
-            raise UsdiesError(f"{prim.GetPath()}: not processed (no baked results); run "
-                              "usdies process first")
-        if b.layout not in ("1d", "2d"):
-            raise UsdiesError(f"{prim.GetPath()}: unknown baked layout {b.layout!r}")
-        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time),
-                     dtype=np.float64)
-        rot = m[:3, :3]
-        axes = rot / np.linalg.norm(rot, axis=1, keepdims=True)   # rows: local X, Y, Z in world
-        out.append((prim, b, m[3, :3].copy(), axes.T))
-    if not out:
-        raise UsdiesError("the stage has no photometric lights")
-    return out
-
-
 def _lights(stage: Any) -> list[_Light]:
-    from .. import read_profile
     from ..photometry import tilt_factor
-    from ..usd.process import _format_of, read_asset, read_light
+    from ..usd.assets import parse_profile, read_asset
+    from ..usd.controls import read_light
 
     out = []
     for prim, b, position, to_local in processed_lights(stage):
-        tex = _read_texture(b.texture)
+        tex = read_texture(b.texture)
         s = read_light(prim)
         profile = None
         scale = 0.0
         if s.resolved is not None:
-            profile = read_profile(read_asset(s.resolved), format=_format_of(s.resolved))
+            profile = parse_profile(read_asset(s.resolved), s.resolved)
             scale = float(b.multiplier or 0.0) * tilt_factor(profile, s.tilt)
         out.append(_Light(position, to_local, float(b.intensity), b.layout,
                           tex[0] if b.layout == "1d" else tex, profile, scale))
     return out
-
-
-def _read_texture(path: str) -> FloatArray:
-    import OpenImageIO as oiio
-
-    buf = oiio.ImageBuf(path)
-    if buf.has_error:
-        raise UsdiesError(f"{path}: cannot read the baked texture: {buf.geterror()}")
-    px = buf.get_pixels(oiio.FLOAT)
-    return np.asarray(px, dtype=np.float64)[:, :, 0]
-
-
-def _lookup(light: _Light, local: FloatArray) -> FloatArray:
-    """Texture value towards unit directions in the light's frame (what a shader does)."""
-    gamma = np.degrees(np.arccos(np.clip(-local[:, 2], -1.0, 1.0)))
-    tex = light.texture
-    if light.layout == "1d":
-        n = tex.size
-        f = np.clip(gamma / 180.0 * n - 0.5, 0.0, n - 1.0)
-        i0 = np.minimum(f.astype(np.intp), n - 1)
-        i1 = np.minimum(i0 + 1, n - 1)
-        t = f - i0
-        out1: FloatArray = tex[i0] * (1 - t) + tex[i1] * t
-        return out1
-    h, w = tex.shape
-    c = np.mod(np.degrees(np.arctan2(local[:, 1], local[:, 0])), 360.0)
-    fv = np.clip(gamma / 180.0 * h - 0.5, 0.0, h - 1.0)
-    j0 = np.minimum(fv.astype(np.intp), h - 1)
-    j1 = np.minimum(j0 + 1, h - 1)
-    tv = fv - j0
-    fu = c / 360.0 * w - 0.5
-    i0 = np.floor(fu).astype(np.intp)
-    tu = fu - i0
-    i0 %= w
-    i1 = (i0 + 1) % w
-    top = tex[j0, i0] * (1 - tu) + tex[j0, i1] * tu
-    bot = tex[j1, i0] * (1 - tu) + tex[j1, i1] * tu
-    out2: FloatArray = top * (1 - tv) + bot * tv
-    return out2
 
 
 def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
@@ -245,11 +129,11 @@ def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
     stage = Usd.Stage.Open(stage_path)
     if stage is None:
         raise UsdiesError(f"{stage_path}: cannot open the stage")
-    tris, albedo = _meshes(stage)
+    tris, albedo = stage_meshes(stage)
     lights = _lights(stage)
-    origin, dirs = _camera(stage, width, height, tris)
+    origin, dirs = camera_rays(stage, width, height, tris)
     flat = dirs.reshape(-1, 3)
-    t, which = _intersect(origin, flat, tris)
+    t, which = intersect(origin, flat, tris)
     hit = which >= 0
     p = origin + flat[hit] * t[hit, None]
     tri = tris[which[hit]]
@@ -269,7 +153,8 @@ def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
                 raise UsdiesError("reference render needs the lights' profiles")
             i = intensity(light.profile, local) * light.scale
         else:
-            i = light.intensity * _lookup(light, local)
+            gamma, c = light_angles(local)
+            i = light.intensity * sample_texture(light.texture, gamma, c)
         e += i * cos / d2
     lum = np.zeros(flat.shape[0])
     illum = np.zeros(flat.shape[0])

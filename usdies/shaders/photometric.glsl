@@ -1,6 +1,6 @@
 // usdies: evaluating a baked photometric light (PhotometricLightAPI) in a shader.
 //
-// The seed's listings 22 and 23 (Filament design document, "Photometric lights"): the light's
+// Listings 22 and 23 of Filament's design document (section "Photometric lights"): the light's
 // intensity towards a direction is
 //
 //     I(l) = photometric:baked:intensity x texture(direction)        candela (cd)
@@ -24,7 +24,7 @@
 //                                (t = 0), i.e. as the rows come out of OpenImageIO, no flip.
 //   photometric:baked:layout     "1d" -> getPhotometricAttenuation1D, "2d" -> ...2D
 //   photometric:baked:intensity  cd that a texel value of 1 stands for (maxIntensity x
-//                                multiplier, the seed's listing 23); the `intensity` input.
+//                                multiplier, Filament's listing 23); the `intensity` input.
 //
 // --- Sampler state the engine must set --------------------------------------------------------
 //
@@ -109,7 +109,7 @@ float getPhotometricAttenuation2D(sampler2D profile, vec3 lightToSurfaceWorld,
     return textureLod(profile, vec2(c / 360.0, gamma / 180.0), 0.0).r;
 }
 
-// Listing 23 and the seed's equation 67: the irradiance one baked photometric light adds at a
+// Listing 23 and Filament's equation 67: the irradiance one baked photometric light adds at a
 // surface point, in lux (lm/m2):  intensity x attenuation x max(0, N . L) / d^2.
 //   profile:              the baked texture (photometric:baked:texture), sampler state as above.
 //   is2D:                 photometric:baked:layout == "2d" (false for "1d").

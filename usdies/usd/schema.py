@@ -1,4 +1,13 @@
-"""The PhotometricLightAPI schema: names, registration, applying it, reading results back."""
+"""The PhotometricLightAPI schema: its facts in Python, registration, applying it, reading back.
+
+``schemas/schema.usda`` is the USD statement of PhotometricLightAPI; this module is the one
+Python statement of the same facts (attribute names, fallbacks, allowed tokens, validators),
+imported by the processor, the validators, the renderers and ``schemas/generate.py`` (which
+writes the validators into plugInfo.json). A test reads the schema's prim definition through
+USD and requires it to agree with every fact here. The bake's own defaults (its layouts and
+tolerance) are the schema's fallbacks, so they are taken from :mod:`usdies.bake`. Nothing here
+imports pxr at module level.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +20,28 @@ from ..errors import UsdiesError
 __all__ = [
     "API_NAME",
     "BAKED",
+    "BAKED_LAYOUTS",
+    "BAKE_LAYOUT",
+    "BAKE_TOLERANCE",
+    "CONTROLS",
+    "DEFAULT_LAYOUT",
+    "DEFAULT_MODE",
+    "DEFAULT_MULTIPLIER",
+    "DEFAULT_TILT",
+    "DEFAULT_TOLERANCE",
+    "DESIRED_FLUX",
+    "FILE",
+    "LAYOUTS",
+    "MODE",
+    "MODES",
+    "MULTIPLIER",
+    "TILT",
     "TYPE_NAME",
+    "VALIDATORS",
+    "VALIDATOR_KEYWORD",
+    "VALIDATOR_PLUGIN",
     "BakedResults",
+    "Validator",
     "apply_photometric",
     "baked",
     "ensure_registered",
@@ -20,18 +49,50 @@ __all__ = [
     "register",
 ]
 
+from .. import bake as _bake
+
 API_NAME = "PhotometricLightAPI"
 """The schema's identifier, as used by prim.ApplyAPI / HasAPI and the apiSchemas metadata."""
 TYPE_NAME = "UsdiesPhotometricLightAPI"
 """The schema's TfType name."""
 
+# -- the controls a TD authors ---------------------------------------------------------------
 FILE = "photometric:file"
+"""asset: the IES or EULUMDAT profile. No fallback."""
 MODE = "photometric:mode"
+"""uniform token: ``profile`` (as measured) or ``mask`` (shape only)."""
 DESIRED_FLUX = "photometric:desiredFlux"
+"""float, lumens (lm), > 0: mask mode's luminous power. No fallback."""
 MULTIPLIER = "photometric:multiplier"
+"""float, dimensionless, >= 0: profile mode's scale on the measured candela."""
 TILT = "photometric:tilt"
+"""float, degrees: selects the file's TILT factor."""
 BAKE_LAYOUT = "photometric:bake:layout"
+"""uniform token: ``auto``, ``1d`` or ``2d``."""
 BAKE_TOLERANCE = "photometric:bake:tolerance"
+"""float, fraction of the peak candela, > 0: the bake's largest RMS reconstruction error."""
+
+MODES = ("profile", "mask")
+"""Allowed tokens of photometric:mode."""
+DEFAULT_MODE = "profile"
+"""Fallback of photometric:mode."""
+LAYOUTS = _bake.LAYOUTS
+"""Allowed tokens of photometric:bake:layout (the layouts the bake takes)."""
+DEFAULT_LAYOUT = "auto"
+"""Fallback of photometric:bake:layout."""
+BAKED_LAYOUTS = ("1d", "2d")
+"""Allowed tokens of photometric:baked:layout."""
+DEFAULT_MULTIPLIER = 1.0
+"""Fallback of photometric:multiplier, dimensionless."""
+DEFAULT_TILT = 0.0
+"""Fallback of photometric:tilt, degrees."""
+DEFAULT_TOLERANCE = _bake.DEFAULT_TOLERANCE
+"""Fallback of photometric:bake:tolerance, fraction of the peak candela (the bake's default)."""
+
+CONTROLS = (FILE, MODE, DESIRED_FLUX, MULTIPLIER, TILT, BAKE_LAYOUT, BAKE_TOLERANCE)
+"""Every control attribute, in the schema's order."""
+
+# -- what the processor authors --------------------------------------------------------------
 BAKED = {
     "texture": "photometric:baked:texture",
     "layout": "photometric:baked:layout",
@@ -43,7 +104,38 @@ BAKED = {
     "texture_error": "photometric:baked:textureError",
     "inputs_hash": "photometric:baked:inputsHash",
 }
-"""Python name -> attribute name of every baked result."""
+"""Python name -> attribute name of every baked result, in the schema's order."""
+
+
+# -- validators ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Validator:
+    """One UsdValidation validator of the schema (declared in plugInfo.json)."""
+
+    name: str
+    """Short name; the registered name is ``usdies.usd.validators:<name>``."""
+    doc: str
+    """What it checks (plugInfo.json's ``doc``)."""
+    any_prim: bool = False
+    """True when it must see prims of every type (no ``schemaTypes`` filter in plugInfo)."""
+
+
+VALIDATOR_PLUGIN = "usdies.usd.validators"
+"""The Python module (and plugin name) that registers the validators' tasks."""
+VALIDATOR_KEYWORD = "UsdiesValidators"
+"""The keyword every usdies validator carries."""
+VALIDATORS = (
+    Validator("ProfileResolves", "photometric:file is authored and resolves through Ar."),
+    Validator("ProfileReadable",
+              "The profile reads as IES or EULUMDAT without structural errors."),
+    Validator("MaskHasDesiredFlux", "Mask mode authors a positive photometric:desiredFlux."),
+    Validator("AppliedToLight",
+              "PhotometricLightAPI is applied to a light (a prim with LightAPI).", True),
+    Validator("BakedResultsCurrent",
+              "The photometric:baked:* results exist and match the inputs hash."),
+    Validator("BakedTextureExists", "photometric:baked:texture resolves to an existing image."),
+)
+"""Every validator, in the order ``usdies validate`` runs them."""
 
 _state: dict[str, Any] = {"registered": False, "checked": False}
 
@@ -105,8 +197,9 @@ def apply_photometric(prim: Any, *, file: str, mode: str = "profile",
     if not prim.CanApplyAPI(API_NAME):
         raise UsdiesError(f"{prim.GetPath()}: {API_NAME} applies only to lights (LightAPI); "
                           f"this is a {prim.GetTypeName() or 'typeless'} prim")
-    if mode not in ("profile", "mask"):
-        raise UsdiesError(f"{prim.GetPath()}: mode must be 'profile' or 'mask', not {mode!r}")
+    if mode not in MODES:
+        raise UsdiesError(f"{prim.GetPath()}: mode must be one of {', '.join(MODES)}, "
+                          f"not {mode!r}")
     if mode == "mask" and not (desired_flux is not None and desired_flux > 0):
         raise UsdiesError(f"{prim.GetPath()}: mask mode needs a desired flux > 0 lumens")
     prim.ApplyAPI(API_NAME)

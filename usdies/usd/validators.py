@@ -4,9 +4,8 @@ Declared in the schema folder's plugInfo.json (a ``"Type": "python"`` plugin nam
 module), so any USD application that loads that folder finds them; USD imports this module
 when a validator is first asked for, and the import registers the task functions.
 
-Validators (names ``usdies.usd.validators:<Name>``, keyword ``UsdiesValidators``):
-ProfileResolves, ProfileReadable, MaskHasDesiredFlux, AppliedToLight, BakedResultsCurrent,
-BakedTextureExists.
+Validators (names ``usdies.usd.validators:<Name>``, keyword ``UsdiesValidators``): those of
+``usdies.schemas.facts.VALIDATORS``, each with a task function in ``_TASKS`` here.
 """
 
 from __future__ import annotations
@@ -16,15 +15,14 @@ from typing import Any
 from pxr import UsdLux, UsdValidation
 
 from ..errors import UsdiesError
-from ..formats import read_profile
-from . import schema as S
-from .process import _format_of, inputs_hash, read_asset, read_light
+from . import schema as F
+from .assets import parse_profile, read_asset
+from .controls import inputs_hash, read_light
 
 __all__ = ["PLUGIN", "VALIDATOR_NAMES", "validate_stage"]
 
-PLUGIN = "usdies.usd.validators"
-VALIDATOR_NAMES = ("ProfileResolves", "ProfileReadable", "MaskHasDesiredFlux", "AppliedToLight",
-                   "BakedResultsCurrent", "BakedTextureExists")
+PLUGIN = F.VALIDATOR_PLUGIN
+VALIDATOR_NAMES = tuple(v.name for v in F.VALIDATORS)
 _E = UsdValidation.ValidationErrorType
 
 
@@ -36,7 +34,7 @@ def _error(name: str, prim: Any, message: str, prop: str | None = None,
 
 
 def _photometric(prim: Any) -> bool:
-    return bool(prim.HasAPI(S.API_NAME))
+    return bool(prim.HasAPI(F.API_NAME))
 
 
 def _profile_resolves(prim: Any, _time: Any = None) -> list[Any]:
@@ -44,11 +42,11 @@ def _profile_resolves(prim: Any, _time: Any = None) -> list[Any]:
         return []
     s = read_light(prim)
     if s.file is None:
-        return [_error("MissingProfile", prim, f"{prim.GetPath()}: {S.FILE} is not authored",
-                       S.FILE)]
+        return [_error("MissingProfile", prim, f"{prim.GetPath()}: {F.FILE} is not authored",
+                       F.FILE)]
     if s.resolved is None:
         return [_error("UnresolvedProfile", prim,
-                       f"{prim.GetPath()}: profile {s.file} does not resolve", S.FILE)]
+                       f"{prim.GetPath()}: profile {s.file} does not resolve", F.FILE)]
     return []
 
 
@@ -59,10 +57,10 @@ def _profile_readable(prim: Any, _time: Any = None) -> list[Any]:
     if s.resolved is None:
         return []  # reported by ProfileResolves
     try:
-        read_profile(read_asset(s.resolved), format=_format_of(s.resolved))
+        parse_profile(read_asset(s.resolved), s.resolved)
     except UsdiesError as exc:
         return [_error("UnreadableProfile", prim, f"{prim.GetPath()}: profile {s.file}: {exc}",
-                       S.FILE)]
+                       F.FILE)]
     return []
 
 
@@ -72,15 +70,15 @@ def _mask_has_flux(prim: Any, _time: Any = None) -> list[Any]:
     s = read_light(prim)
     if s.mode == "mask" and not (s.desired_flux is not None and s.desired_flux > 0):
         return [_error("MaskWithoutDesiredFlux", prim,
-                       f"{prim.GetPath()}: mask mode needs {S.DESIRED_FLUX} > 0 lumens",
-                       S.DESIRED_FLUX)]
+                       f"{prim.GetPath()}: mask mode needs {F.DESIRED_FLUX} > 0 lumens",
+                       F.DESIRED_FLUX)]
     return []
 
 
 def _applied_to_light(prim: Any, _time: Any = None) -> list[Any]:
     if _photometric(prim) and not prim.HasAPI(UsdLux.LightAPI):
         return [_error("NotALight", prim,
-                       f"{prim.GetPath()}: {S.API_NAME} is applied to a "
+                       f"{prim.GetPath()}: {F.API_NAME} is applied to a "
                        f"{prim.GetTypeName() or 'typeless'} prim; it applies only to lights")]
     return []
 
@@ -89,9 +87,9 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim) or not prim.HasAPI(UsdLux.LightAPI):
         return []
     s = read_light(prim)
-    attr = prim.GetAttribute(S.BAKED["inputs_hash"])
+    attr = prim.GetAttribute(F.BAKED["inputs_hash"])
     stored = attr.Get() if attr and attr.HasAuthoredValue() else None
-    missing = [n for n in S.BAKED.values() if n != S.BAKED["declared_flux"]
+    missing = [n for n in F.BAKED.values() if n != F.BAKED["declared_flux"]
                and not (prim.GetAttribute(n) and prim.GetAttribute(n).HasAuthoredValue())]
     if missing:
         return [_error("BakedResultsMissing", prim,
@@ -109,21 +107,21 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
         return [_error("BakedResultsStale", prim,
                        f"{prim.GetPath()}: baked results are stale: the profile or a setting "
                        "changed since they were computed (run usdies process again)",
-                       S.BAKED["inputs_hash"])]
+                       F.BAKED["inputs_hash"])]
     return []
 
 
 def _texture_exists(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim):
         return []
-    attr = prim.GetAttribute(S.BAKED["texture"])
+    attr = prim.GetAttribute(F.BAKED["texture"])
     if not (attr and attr.HasAuthoredValue()):
         return []  # reported by BakedResultsCurrent
     v = attr.Get()
     if not v.resolvedPath:
         return [_error("BakedTextureMissing", prim,
                        f"{prim.GetPath()}: baked texture {v.path} does not resolve",
-                       S.BAKED["texture"])]
+                       F.BAKED["texture"])]
     return []
 
 
@@ -139,10 +137,10 @@ _TASKS = {
 
 def _register() -> None:
     registry = UsdValidation.ValidationRegistry()
-    for name, task in _TASKS.items():
+    for name in VALIDATOR_NAMES:  # a validator of the facts without a task fails here
         full = f"{PLUGIN}:{name}"
         if not registry.HasValidator(full):
-            registry.RegisterPluginPrimValidator(full, task)
+            registry.RegisterPluginPrimValidator(full, _TASKS[name])
 
 
 _register()

@@ -1,0 +1,111 @@
+"""What both renderers read from a processed stage: meshes, the camera, the lights' results.
+
+Shared by the numpy renderer (:mod:`usdies.render.stage`) and the OpenGL one
+(:mod:`usdies.render.gl`), so that both see the same triangles, the same view and the same
+baked results.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..errors import UsdiesError
+from ..profile import FloatArray
+from ..usd.schema import BAKED_LAYOUTS
+
+__all__ = ["processed_lights", "read_texture", "stage_camera", "stage_meshes"]
+
+
+def stage_meshes(stage: Any) -> tuple[FloatArray, FloatArray]:
+    """World-space triangles (T, 3, 3), their albedo (T, 3)."""
+    from pxr import Usd, UsdGeom
+
+    tris: list[FloatArray] = []
+    cols: list[FloatArray] = []
+    time = Usd.TimeCode.Default()
+    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
+        if not prim.IsA(UsdGeom.Mesh):
+            continue
+        mesh = UsdGeom.Mesh(prim)
+        if UsdGeom.Imageable(prim).ComputeVisibility(time) == UsdGeom.Tokens.invisible:
+            continue
+        pts = np.array(mesh.GetPointsAttr().Get(time) or [], dtype=np.float64)
+        counts = list(mesh.GetFaceVertexCountsAttr().Get(time) or [])
+        idx = list(mesh.GetFaceVertexIndicesAttr().Get(time) or [])
+        if pts.size == 0 or not counts:
+            continue
+        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time),
+                     dtype=np.float64)
+        world = pts @ m[:3, :3] + m[3, :3]
+        colour = mesh.GetDisplayColorAttr().Get(time)
+        albedo = np.array(colour[0] if colour else (0.5, 0.5, 0.5), dtype=np.float64)
+        k = 0
+        for n in counts:
+            face = idx[k:k + n]
+            k += n
+            for j in range(1, n - 1):
+                tris.append(world[[face[0], face[j], face[j + 1]]])
+                cols.append(albedo)
+    if not tris:
+        raise UsdiesError("the stage has no meshes to light")
+    return np.stack(tris), np.stack(cols)
+
+
+def processed_lights(stage: Any) -> list[tuple[Any, Any, FloatArray, FloatArray]]:
+    """Every photometric light of a processed stage: (prim, its BakedResults, world position,
+    world-to-light rotation (world row vector @ it = the light's frame)). A light without
+    baked results is an error (run usdies process first)."""
+    from pxr import Usd, UsdGeom
+
+    from ..usd import schema as S
+
+    time = Usd.TimeCode.Default()
+    out = []
+    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
+        if not prim.HasAPI(S.API_NAME):
+            continue
+        b = S.baked(prim)
+        if b.intensity is None or b.texture is None or b.layout is None:
+            raise UsdiesError(f"{prim.GetPath()}: not processed (no baked results); run "
+                              "usdies process first")
+        if b.layout not in BAKED_LAYOUTS:
+            raise UsdiesError(f"{prim.GetPath()}: unknown baked layout {b.layout!r}")
+        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time),
+                     dtype=np.float64)
+        rot = m[:3, :3]
+        axes = rot / np.linalg.norm(rot, axis=1, keepdims=True)   # rows: local X, Y, Z in world
+        out.append((prim, b, m[3, :3].copy(), axes.T))
+    if not out:
+        raise UsdiesError("the stage has no photometric lights")
+    return out
+
+
+def read_texture(path: str) -> FloatArray:
+    import OpenImageIO as oiio
+
+    buf = oiio.ImageBuf(path)
+    if buf.has_error:
+        raise UsdiesError(f"{path}: cannot read the baked texture: {buf.geterror()}")
+    px = buf.get_pixels(oiio.FLOAT)
+    return np.asarray(px, dtype=np.float64)[:, :, 0]
+
+
+def stage_camera(stage: Any, tris: FloatArray) -> tuple[FloatArray, float, float]:
+    """The view both renderers use: camera-to-world matrix (4x4, row vectors as USD writes
+    them), focal length and horizontal aperture (same units as each other). The stage's first
+    UsdGeom camera, else a 35 mm lens on a 36 mm aperture framing the whole scene from +Z at a
+    distance of its diagonal (`tris`: the world-space triangles, (T, 3, 3))."""
+    from pxr import Usd, UsdGeom
+
+    cam_prim = next((p for p in stage.Traverse() if p.IsA(UsdGeom.Camera)), None)
+    if cam_prim is not None:
+        cam = UsdGeom.Camera(cam_prim).GetCamera(Usd.TimeCode.Default())
+        return (np.array(cam.transform, dtype=np.float64), float(cam.focalLength),
+                float(cam.horizontalAperture))
+    lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)
+    centre, size = (lo + hi) / 2, float(np.linalg.norm(hi - lo))
+    m = np.eye(4)
+    m[3, :3] = centre + np.array([0.0, 0.0, size])
+    return m, 35.0, 36.0

@@ -1,0 +1,125 @@
+"""Asset access: profiles read through Ar, the folders they may come from, asset paths.
+
+Every profile the processor, the validators or the renderer reads comes through
+:func:`read_asset` (Ar, so a profile inside a ``.usdz`` package works), checked against the
+allowed roots of :func:`allowed_roots` and the reader's size limit first.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import stat
+from typing import Any
+
+from ..errors import UsdiesError
+from ..formats import format_for_path, read_profile
+from ..profile import PhotometricProfile
+
+__all__ = ["allowed_roots", "parse_profile", "profile_format", "read_asset", "relative_asset",
+           "split_package"]
+
+_PACKAGE_RE = re.compile(r"^(?P<outer>.+?)\[(?P<inner>.+)\]$")
+
+
+def split_package(path: str) -> tuple[str, str | None]:
+    """``pkg.usdz[inner/file.ies]`` -> (``pkg.usdz``, ``inner/file.ies``); a plain path ->
+    (path, None)."""
+    m = _PACKAGE_RE.match(path)
+    return (m.group("outer"), m.group("inner")) if m else (path, None)
+
+
+def profile_format(path: str) -> str | None:
+    """The registered format a profile's path names by its suffix (the part inside a package
+    for a packaged file), or None (the reader then decides by content)."""
+    outer, inner = split_package(path)
+    return format_for_path(inner or outer)
+
+
+def parse_profile(data: bytes, resolved: str) -> PhotometricProfile:
+    """Parse the bytes :func:`read_asset` returned for `resolved` into a profile.
+
+    A file on disk is read under its own name (its suffix chooses the reader, the content
+    decides when they disagree, and ``TILT=<file>`` resolves beside it, never outside); a
+    file inside a package by the suffix of its name there, without any lookup on disk. The
+    profile's ``source_path`` is `resolved` either way.
+    """
+    import io
+    from dataclasses import replace
+
+    source = io.BytesIO(data)
+    if split_package(resolved)[1] is None:
+        source.name = resolved
+        profile = read_profile(source)
+    else:
+        profile = read_profile(source, format=profile_format(resolved))
+    return profile if profile.source_path is not None else replace(profile,
+                                                                   source_path=resolved)
+
+
+def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
+    """The bytes of a resolved asset, through Ar (works inside .usdz packages).
+
+    A file on disk must be a regular file no larger than the reader's limit (a directory, a
+    FIFO, a device or a symlink loop is an error, and nothing blocks), and with `roots`, lie
+    inside one of them once symlinks are resolved.
+    """
+    from pxr import Ar
+
+    from ..formats._common import MAX_FILE_BYTES
+
+    on_disk, inner = split_package(resolved)
+    if not _is_uri(on_disk):
+        try:
+            st = os.stat(on_disk)
+        except OSError as exc:
+            raise UsdiesError(f"{on_disk}: cannot be read ({exc.strerror or exc})") from None
+        if stat.S_ISDIR(st.st_mode):
+            raise UsdiesError(f"{on_disk}: is a directory, expected a photometric file")
+        if not stat.S_ISREG(st.st_mode):
+            raise UsdiesError(f"{on_disk}: is not a regular file (a FIFO, socket or device)")
+        if inner is None and st.st_size > MAX_FILE_BYTES:
+            raise UsdiesError(f"{on_disk}: is {st.st_size} bytes, larger than the limit of "
+                              f"{MAX_FILE_BYTES // (1024 * 1024)} MiB")
+        if roots is not None and not _inside(on_disk, roots):
+            raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
+                              f"({', '.join(roots)}); add one with --allow-root")
+    asset = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved))
+    if asset is None:
+        raise UsdiesError(f"{resolved}: cannot be opened")
+    size = asset.GetSize()
+    if size > MAX_FILE_BYTES:
+        raise UsdiesError(f"{resolved}: is {size} bytes, larger than the limit")
+    buffer = asset.GetBuffer()  # None for an empty asset
+    return bytes(buffer) if buffer is not None else b""
+
+
+def _is_uri(path: str) -> bool:
+    return re.match(r"^[A-Za-z][A-Za-z0-9+.-]+:", path) is not None and not os.path.exists(path)
+
+
+def _inside(path: str, roots: tuple[str, ...]) -> bool:
+    real = os.path.realpath(path)
+    return any(os.path.commonpath([real, r]) == r for r in roots)
+
+
+def allowed_roots(stage: Any, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
+    """Folders profiles may be read from: those of every layer the stage uses (so a profile
+    beside the stage or beside a referenced asset is fine), plus `extra`."""
+    roots = set()
+    for layer in stage.GetUsedLayers():
+        real = layer.realPath
+        if real:
+            roots.add(os.path.realpath(os.path.dirname(split_package(real)[0])))
+    roots.update(os.path.realpath(r) for r in extra)
+    return tuple(sorted(roots))
+
+
+def relative_asset(target: str, folder: str) -> str:
+    """An asset path to `target` relative to `folder` ('./' or '../' anchored), keeping the
+    package-relative part of a path into a .usdz."""
+    outer, inner = split_package(target)
+    rel = os.path.relpath(outer, folder).replace(os.sep, "/")
+    if not rel.startswith("../"):
+        rel = "./" + rel
+    return f"{rel}[{inner}]" if inner else rel

@@ -1,0 +1,128 @@
+"""Authoring: the override layer with every light's results, the root layer, atomic exports.
+
+Everything here is Sdf: the processed stage is a new root layer that sublayers
+``[NAME.photometric.usda, the input]``; the override layer holds the results, authored inside
+one ``Sdf.ChangeBlock`` by copying one template prim spec per distinct :class:`LightResult`
+(``Sdf.CopySpec``: one call per light instead of one per attribute, with the same bytes).
+
+Instances: a light inside an instance cannot be overridden at its instance-proxy path, so the
+instances (and nested instances) that hold photometric lights are made non-instanceable in the
+override layer; everything else stays instanced.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+from .._atomic import publish, temporary_beside
+from .._version import __version__
+from .assets import relative_asset
+from .results import LightResult
+from .schema import BAKED
+
+__all__ = ["export_if_changed", "override_layer", "root_layer"]
+
+_TYPES = {"texture": "Asset", "layout": "Token", "inputs_hash": "String"}
+"""Sdf value type of each baked result (Float for the rest)."""
+
+
+def _items(result: LightResult) -> tuple[list[tuple[str, Any, Any]], Any]:
+    """The attributes to author on a light, as (name, Sdf type, value), and its apiSchemas."""
+    from pxr import Sdf
+
+    vt = Sdf.ValueTypeNames
+    items: list[tuple[str, Any, Any]] = []
+    for key, name in BAKED.items():
+        v = getattr(result, key)
+        if v is not None:
+            items.append((name, getattr(vt, _TYPES.get(key, "Float")),
+                          Sdf.AssetPath(v) if key == "texture" else v))
+    items.append(("inputs:shaping:ies:file", vt.Asset, Sdf.AssetPath(result.ies_file)))
+    items.append(("inputs:shaping:ies:normalize", vt.Bool, False))
+    if result.usdlux_intensity is not None:
+        items.append(("inputs:normalize", vt.Bool, True))
+        items.append(("inputs:intensity", vt.Float, result.usdlux_intensity))
+    return items, Sdf.TokenListOp.Create(prependedItems=["ShapingAPI"])
+
+
+def _author(layer: Any, path: str, result: LightResult) -> None:
+    from pxr import Sdf
+
+    items, api = _items(result)
+    spec = Sdf.CreatePrimInLayer(layer, path)
+    spec.SetInfo("apiSchemas", api)
+    for name, type_name, value in items:
+        Sdf.AttributeSpec(spec, name, type_name).default = value
+
+
+def _instances_holding(prims: Sequence[Any]) -> set[str]:
+    """Paths of the instances (nested ones too) above lights that are instance proxies."""
+    out: set[str] = set()
+    for prim in prims:
+        if prim.IsInstanceProxy():
+            p = prim.GetParent()
+            while p and not p.IsPseudoRoot():
+                if p.IsInstance():
+                    out.add(str(p.GetPath()))
+                p = p.GetParent()
+    return out
+
+
+def override_layer(lights: Sequence[tuple[Any, str, LightResult]], source_name: str) -> Any:
+    """An anonymous layer with every light's results: `lights` are (prim, prim path, result);
+    lights sharing one result object share one template spec."""
+    from pxr import Sdf
+
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    with Sdf.ChangeBlock():
+        for path in sorted(_instances_holding([prim for prim, _p, _r in lights])):
+            Sdf.CreatePrimInLayer(layer, path).instanceable = False
+        templates = Sdf.Layer.CreateAnonymous(".usda")
+        made: dict[int, str] = {}
+        parents: set[str] = set()
+        for _prim, path, result in sorted(lights, key=lambda r: r[1]):
+            if id(result) not in made:
+                made[id(result)] = f"/T{len(made)}"
+                _author(templates, made[id(result)], result)
+            parent = path.rsplit("/", 1)[0]
+            if parent and parent not in parents:
+                Sdf.CreatePrimInLayer(layer, parent)
+                parents.add(parent)
+            if layer.GetPrimAtPath(path):  # already there (an ancestor of another light)
+                _author(layer, path, result)
+            else:
+                Sdf.CopySpec(templates, made[id(result)], layer, path)
+    layer.documentation = (f"Photometric results baked by usdies {__version__} from "
+                           f"{source_name}. Generated: do not edit.")
+    return layer
+
+
+def root_layer(source_root: Any, stage_path: str, override_path: str, outdir: str) -> Any:
+    """The processed stage's root layer: the input root layer's stage metadata (defaultPrim,
+    upAxis, metersPerUnit...) and the sublayers ``[override, input]``."""
+    from pxr import Sdf
+
+    root = Sdf.Layer.CreateAnonymous(".usda")
+    for key in source_root.pseudoRoot.ListInfoKeys():
+        if key not in ("subLayers", "subLayerOffsets", "documentation"):
+            root.pseudoRoot.SetInfo(key, source_root.pseudoRoot.GetInfo(key))
+    root.documentation = f"usdies output for {os.path.basename(stage_path)}"
+    root.subLayerPaths.append("./" + os.path.basename(override_path))
+    root.subLayerPaths.append(relative_asset(
+        os.path.abspath(source_root.realPath or stage_path), outdir))
+    return root
+
+
+def export_if_changed(layer: Any, path: str) -> None:
+    """Export a layer atomically (a temporary file, then a rename), keeping the existing file
+    untouched when its bytes are the same."""
+    with temporary_beside(path, ".usda") as tmp:
+        if not layer.Export(tmp):
+            raise OSError(f"cannot export {path}")
+        if os.path.isfile(path) and os.path.getsize(path) == os.path.getsize(tmp):
+            with open(path, "rb") as a, open(tmp, "rb") as b:
+                if a.read() == b.read():
+                    return
+        publish(tmp, path)

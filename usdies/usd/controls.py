@@ -1,0 +1,140 @@
+"""A photometric light's controls: reading them from a prim, checking them, hashing them.
+
+This is the first room of the processor (controls -> assets -> texture store -> results ->
+authoring -> batch): what a TD authored on a light, read once into a :class:`LightSettings`.
+Lights with equal settings get equal results, so the settings are also the key results are
+computed once under.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any, NamedTuple
+
+from .._version import __version__
+from ..errors import UsdiesError
+from . import schema as F
+
+__all__ = ["LightError", "LightSettings", "check_controls", "inputs_hash", "read_light"]
+
+
+class LightSettings(NamedTuple):
+    """A photometric light's controls, as the processor reads them (composed values; the
+    schema's fallbacks where nothing is authored). A NamedTuple: cheap to build and hash for
+    every light of a big stage."""
+
+    prim_type: str
+    """The prim's type name (``SphereLight``...), empty for a typeless prim."""
+    is_light: bool
+    """True when the prim has UsdLux LightAPI."""
+    file: str | None
+    """photometric:file as authored (asset path), or None when not authored."""
+    resolved: str | None
+    """photometric:file resolved through Ar, or None when it does not resolve."""
+    mode: str
+    """photometric:mode: ``profile`` or ``mask`` (anything else is an error)."""
+    desired_flux: float | None
+    """photometric:desiredFlux, lumens (lm), or None when not authored."""
+    multiplier: float
+    """photometric:multiplier, dimensionless."""
+    tilt: float
+    """photometric:tilt, degrees."""
+    layout: str
+    """photometric:bake:layout: ``auto``, ``1d`` or ``2d``."""
+    tolerance: float
+    """photometric:bake:tolerance, fraction of the peak candela."""
+    color: tuple[float, float, float]
+    """inputs:color, linear RGB in `color_space`."""
+    exposure: float
+    """inputs:exposure, stops."""
+    color_space: str
+    """The colour space inputs:color is in (UsdLux's default, lin_rec709_scene)."""
+
+
+class LightError(UsdiesError):
+    """A light's controls or its profile cannot be processed.
+
+    The same error serves every light that shares the settings, so it does not name a prim;
+    :meth:`for_light` gives the message for one of them.
+    """
+
+    def __init__(self, reason: str, file: str | None = None, *, names_file: bool = True) -> None:
+        self.reason = reason
+        """What is wrong and what was expected."""
+        self.file = file
+        """The profile as authored (asset path), or None."""
+        self.names_file = names_file
+        """Whether the message names the profile (not for problems of the prim itself)."""
+        super().__init__(self.for_light(None))
+
+    def for_light(self, path: str | None) -> str:
+        """The message for the light at prim `path` (None: no prim)."""
+        where = path or "light"
+        if self.names_file:
+            where += f" (profile {self.file or 'not authored'})"
+        return f"{where}: {self.reason}"
+
+
+def read_light(prim: Any) -> LightSettings:
+    """Read a photometric light's controls (composed values at the default time; the schema's
+    fallbacks where nothing is authored)."""
+    import contextlib
+
+    from pxr import Usd, UsdLux
+
+    values = {a.GetName(): a.Get() for a in prim.GetAuthoredAttributes()}
+
+    def get(name: str, default: Any) -> Any:
+        v = values.get(name)
+        return default if v is None else v
+
+    asset = get(F.FILE, None)
+    file = asset.path if asset is not None and asset.path else None
+    resolved = asset.resolvedPath if asset is not None and asset.resolvedPath else None
+    c = get("inputs:color", None)
+    color = (1.0, 1.0, 1.0) if c is None else (float(c[0]), float(c[1]), float(c[2]))
+    space = "lin_rec709_scene"
+    if color != (1.0, 1.0, 1.0):  # white has luminance 1 in every scene-linear space
+        # older USD without the colour-space API: UsdLux's default
+        with contextlib.suppress(Exception):
+            space = str(Usd.ColorSpaceAPI.ComputeColorSpaceName(prim)) or space
+    desired = get(F.DESIRED_FLUX, None)
+    return LightSettings(
+        prim_type=str(prim.GetTypeName()), is_light=bool(prim.HasAPI(UsdLux.LightAPI)),
+        file=file, resolved=resolved, mode=str(get(F.MODE, F.DEFAULT_MODE)),
+        desired_flux=None if desired is None else float(desired),
+        multiplier=float(get(F.MULTIPLIER, F.DEFAULT_MULTIPLIER)),
+        tilt=float(get(F.TILT, F.DEFAULT_TILT)),
+        layout=str(get(F.BAKE_LAYOUT, F.DEFAULT_LAYOUT)),
+        tolerance=float(get(F.BAKE_TOLERANCE, F.DEFAULT_TOLERANCE)),
+        color=color, exposure=float(get("inputs:exposure", 0.0)), color_space=space)
+
+
+def check_controls(s: LightSettings) -> None:
+    """Raise :class:`LightError` for controls that cannot be processed."""
+    if not s.is_light:
+        raise LightError(f"{F.API_NAME} is applied to a {s.prim_type or 'typeless'} prim; it "
+                         "applies only to lights (LightAPI)", s.file, names_file=False)
+    if s.file is None:
+        raise LightError(f"{F.FILE} is not authored", names_file=False)
+    if s.resolved is None:
+        raise LightError("the profile does not resolve (no such asset)", s.file)
+    if s.mode not in F.MODES:
+        raise LightError(f"{F.MODE} must be one of {', '.join(F.MODES)}, not {s.mode!r}",
+                         s.file)
+    if s.mode == "mask" and not (s.desired_flux is not None and s.desired_flux > 0):
+        raise LightError(f"mask mode needs {F.DESIRED_FLUX} > 0 lumens", s.file)
+    if s.layout not in F.LAYOUTS or not s.tolerance > 0:
+        raise LightError(f"bake layout must be one of {', '.join(F.LAYOUTS)} and tolerance > 0",
+                         s.file)
+
+
+def inputs_hash(profile_sha256: str, s: LightSettings) -> str:
+    """Hash of the profile's bytes and every setting that shapes a light's results (and the
+    usdies version): results whose stored hash differs are stale."""
+    key = {"profile": profile_sha256, "mode": s.mode, "desiredFlux": s.desired_flux,
+           "multiplier": s.multiplier, "tilt": s.tilt, "layout": s.layout,
+           "tolerance": s.tolerance, "color": list(s.color), "exposure": s.exposure,
+           "colorSpace": s.color_space, "type": s.prim_type, "usdies": __version__}
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()

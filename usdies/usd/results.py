@@ -1,0 +1,105 @@
+"""A light's results: what its controls and its baked profile come to, before any authoring.
+
+No Sdf here: :func:`compute_result` turns a light's :class:`~usdies.usd.controls.LightSettings`
+and the texture store's bake into a :class:`LightResult`, the numbers the authoring step
+writes (the ``photometric:baked:*`` attributes and the UsdLux interop inputs).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import UsdiesError
+from ..photometry import lamp_flux, tilt_factor
+from .assets import relative_asset
+from .controls import LightError, LightSettings, inputs_hash
+from .interop import usdlux_intensity
+from .schema import BAKED
+from .store import TextureStore
+
+__all__ = ["LightResult", "compute_result"]
+
+
+@dataclass(frozen=True)
+class LightResult:
+    """Everything the processor authors on one light (and shares between lights with equal
+    controls)."""
+
+    texture: str
+    """photometric:baked:texture: asset path of the texture, relative to the override layer."""
+    layout: str
+    """photometric:baked:layout: ``1d`` or ``2d``."""
+    max_intensity: float
+    """photometric:baked:maxIntensity: candela a texel of 1 stands for (cd), TILT applied."""
+    integrated_flux: float
+    """photometric:baked:integratedFlux: the profile's flux, lumens (lm), TILT applied."""
+    declared_flux: float | None
+    """photometric:baked:declaredFlux: the file's lamp flux, lumens (lm); None for absolute
+    photometry."""
+    multiplier: float
+    """photometric:baked:multiplier, dimensionless: mask desired / integrated flux, profile
+    the light's multiplier."""
+    intensity: float
+    """photometric:baked:intensity: max_intensity x multiplier, candela (cd)."""
+    texture_error: float
+    """photometric:baked:textureError: RMS reconstruction error, fraction of the peak."""
+    inputs_hash: str
+    """photometric:baked:inputsHash: hash of the profile bytes and the settings."""
+    profile_sha256: str
+    """sha256 of the profile's bytes."""
+    store_path: str
+    """The texture's path relative to the output folder (for the report)."""
+    ies_file: str
+    """inputs:shaping:ies:file: asset path of the profile renderers read, relative to the
+    override layer."""
+    usdlux_intensity: float | None
+    """inputs:intensity for renderers that read the IES file (None: not authored for this
+    light type)."""
+
+    def baked_attributes(self) -> dict[str, Any]:
+        """Attribute name -> value of every photometric:baked:* result (None: not authored)."""
+        return {name: getattr(self, key) for key, name in BAKED.items()}
+
+
+def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
+                   override_layer: str) -> LightResult:
+    """The results for a light's controls, once the store has baked its profile.
+
+    Args:
+        s: the light's controls.
+        sha: sha256 of the profile's bytes (the store's key).
+        store: the texture store that baked it.
+        outdir: the output folder.
+        override_layer: path of the override layer the results are authored in (asset paths
+            are relative to it).
+
+    Raises:
+        LightError: the bake failed, or mask mode on a profile that emits no light.
+    """
+    try:
+        result, profile = store.result(sha, s.layout, s.tolerance)
+    except UsdiesError as exc:
+        raise LightError(str(exc), s.file) from None
+    f = tilt_factor(profile, s.tilt)
+    max_int = result.max_intensity * f
+    flux = result.flux * f
+    if s.mode == "mask":
+        if flux <= 0:
+            raise LightError("the profile emits no light; a mask cannot scale it", s.file)
+        mult = float(s.desired_flux) / flux  # type: ignore[arg-type]
+    else:
+        mult = s.multiplier
+    folder = os.path.dirname(override_layer)
+    return LightResult(
+        texture="./" + os.path.relpath(result.path, folder).replace(os.sep, "/"),
+        layout=result.layout, max_intensity=max_int, integrated_flux=flux,
+        declared_flux=lamp_flux(profile), multiplier=mult, intensity=max_int * mult,
+        texture_error=result.error, inputs_hash=inputs_hash(sha, s), profile_sha256=sha,
+        store_path=os.path.relpath(result.path, outdir),
+        ies_file=relative_asset(s.resolved, folder),  # type: ignore[arg-type]
+        # UsdLux intensity for the peak: the IES shaping scales the file's peak to 1
+        usdlux_intensity=usdlux_intensity(profile.max_candela * f * mult, s.prim_type,
+                                          exposure=s.exposure, color=s.color,
+                                          space=s.color_space))

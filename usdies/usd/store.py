@@ -1,0 +1,130 @@
+"""The content-addressed texture store: each distinct profile and bake settings baked once.
+
+Textures live in ``<output>/textures/`` named by a hash of the profile's bytes, the bake
+settings and the usdies version, so equal inputs map to one file whatever the light, the stage
+or the run, and several runs sharing one output folder write the same bytes. A texture already
+in the store is reused when its metadata say it is a complete usdies bake of the same profile;
+anything else is baked again (atomically replacing it).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+
+from .._atomic import remove_stale_temporaries
+from .._version import __version__
+from ..bake import BakeResult, bake_profile
+from ..errors import UsdiesError
+from ..profile import PhotometricProfile
+from .assets import parse_profile, read_asset
+
+__all__ = ["TextureStore", "prepare_output"]
+
+BakeKey = tuple[str, str, float]
+"""(profile sha256, layout, tolerance): what a texture is baked from."""
+
+
+class TextureStore:
+    """Bakes each distinct (profile bytes, layout, tolerance) once per process into
+    ``<outdir>/textures`` and remembers the results (and the errors)."""
+
+    def __init__(self, outdir: str) -> None:
+        self.textures = os.path.join(outdir, "textures")
+        """The store's folder."""
+        self.roots: tuple[str, ...] | None = None
+        """Folders profiles may be read from (None: anywhere); set per stage."""
+        self.baked = 0
+        """Textures baked (not reused) so far."""
+        self._results: dict[BakeKey, tuple[BakeResult, PhotometricProfile]] = {}
+        self._errors: dict[BakeKey, UsdiesError] = {}
+        self._profiles: dict[str, tuple[bytes, str]] = {}
+
+    def profile_bytes(self, resolved: str) -> tuple[bytes, str]:
+        """A resolved profile's bytes and their sha256 (read once per process)."""
+        if resolved not in self._profiles:
+            data = read_asset(resolved, self.roots)
+            self._profiles[resolved] = (data, hashlib.sha256(data).hexdigest())
+        return self._profiles[resolved]
+
+    def bake(self, data: bytes, sha: str, resolved: str, layout: str, tolerance: float) -> None:
+        """Parse and bake a profile now, unless these inputs were baked (or failed) before;
+        :meth:`result` gives what came of it."""
+        key = (sha, layout, tolerance)
+        if key in self._results or key in self._errors:
+            return
+        try:
+            result, profile, baked = _bake_into(self.textures, data, sha, resolved, layout,
+                                                tolerance)
+        except UsdiesError as exc:
+            self._errors[key] = exc
+            return
+        self._results[key] = (result, profile)
+        self.baked += baked
+
+    def result(self, sha: str, layout: str, tolerance: float) -> tuple[BakeResult,
+                                                                       PhotometricProfile]:
+        """The bake of earlier :meth:`bake` inputs and the parsed profile; raises the error
+        the bake raised."""
+        key = (sha, layout, tolerance)
+        if key in self._errors:
+            raise self._errors[key]
+        return self._results[key]
+
+
+def _bake_into(textures: str, data: bytes, sha: str, resolved: str, layout: str,
+               tolerance: float) -> tuple[BakeResult, PhotometricProfile, bool]:
+    """Parse and bake one profile into the store (a texture already there with the right
+    content is reused): the result, the profile and whether it was baked now."""
+    profile = parse_profile(data, resolved)
+    name = hashlib.sha256(f"{sha}|{layout}|{tolerance!r}|{__version__}".encode()) \
+        .hexdigest()[:24]
+    os.makedirs(textures, exist_ok=True)
+    existing = [f for f in (os.path.join(textures, name + ext) for ext in (".png", ".exr"))
+                if os.path.isfile(f)]
+    result = _read_baked(existing[0], profile) if existing else None
+    if result is not None:
+        return result, profile, False
+    return bake_profile(profile, os.path.join(textures, name), layout=layout,
+                        tolerance=tolerance), profile, True
+
+
+def _read_baked(path: str, profile: PhotometricProfile) -> BakeResult | None:
+    """The BakeResult of a texture already in the store (from its metadata), or None if the
+    file is not a complete usdies texture of this profile."""
+    try:
+        import OpenImageIO as oiio
+
+        inp = oiio.ImageInput.open(path)
+        if inp is None:
+            return None
+        spec = inp.spec()
+        inp.close()
+        meta = json.loads(spec.getattribute("ImageDescription") or "{}")
+        if meta.get("usdies:sourceSha256") != profile.sha256:
+            return None
+        dtype = {oiio.UINT8: "uint8", oiio.UINT16: "uint16", oiio.HALF: "half",
+                 oiio.FLOAT: "float"}.get(spec.format.basetype, "float")
+        res = meta.get("usdies:resamplingError")
+        return BakeResult(path, meta["usdies:layout"], spec.width, spec.height, dtype,
+                          float(meta["usdies:maxIntensity"]), float(meta["usdies:error"]),
+                          float(meta.get("usdies:maxError", "nan")),
+                          float(meta["usdies:tolerance"]), float(meta["usdies:flux"]),
+                          None if res in (None, "None") else float(res))
+    except Exception:  # unreadable or foreign file: bake again (atomically replacing it)
+        return None
+
+
+def prepare_output(outdir: str) -> None:
+    """Create the output folder and its texture store, refuse a texture folder that leads
+    outside the output (a symlink), and clear the temporaries that killed runs left behind."""
+    os.makedirs(outdir, exist_ok=True)
+    textures = os.path.join(outdir, "textures")
+    os.makedirs(textures, exist_ok=True)
+    real_out = os.path.realpath(outdir)
+    if os.path.commonpath([os.path.realpath(textures), real_out]) != real_out:
+        raise UsdiesError(f"{textures}: leads outside the output folder {outdir}; textures are "
+                          "never written outside it")
+    remove_stale_temporaries(outdir)
+    remove_stale_temporaries(textures)
