@@ -181,6 +181,9 @@ def test_four_concurrent_workers_give_the_bytes_of_one(tmp_path: Path) -> None:
     import OpenImageIO as oiio
 
     for tex in (shared / "textures").iterdir():
+        if tex.suffix == ".ies":               # a renderer-facing profile: complete and readable
+            assert usdies.read_profile(tex, strict=True).max_candela > 0
+            continue
         buf = oiio.ImageBuf(str(tex))
         assert not buf.has_error and buf.spec().getattribute("usdies:sourceSha256")
 

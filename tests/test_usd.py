@@ -139,7 +139,7 @@ def test_schema_folder_works_alone_through_pxr_pluginpath(tmp_path: Path) -> Non
     assert lines[0] == "True True"
     assert eval(lines[1]) == sorted(f"usdies.usd.validators:{n}" for n in (
         "AppliedToLight", "BakedResultsCurrent", "BakedTextureExists", "MaskHasDesiredFlux",
-        "ProfileReadable", "ProfileResolves"))
+        "ProfileReadable", "ProfileResolves", "ShapingNotDoubled"))
     assert "MissingProfile" in lines[2]
 
 
@@ -226,10 +226,14 @@ def test_usdlux_interop_reproduces_the_baked_intensity(scene: Path, tmp_path: Pa
         assert api.GetShapingIesFileAttr().Get().resolvedPath.endswith(".ies")
         assert api.GetShapingIesNormalizeAttr().Get() is False
         b = S.baked(prim)
-        peak = sphere_light_peak_intensity(prim, "lin_rec709_scene")
-        # the IES shaping scales the file's peak to 1: the light's peak is the baked peak
-        profile = usdies.read_profile(api.GetShapingIesFileAttr().Get().resolvedPath)
-        assert peak == pytest.approx(profile.max_candela * b.multiplier, rel=1e-3)
+        per_candela = sphere_light_peak_intensity(prim, "lin_rec709_scene")
+        # usdlux renderers multiply the emission by the raw candela of the file they read (the
+        # renderer-facing profile): its peak times the sphere's emission is the baked peak
+        rendered = usdies.read_profile(api.GetShapingIesFileAttr().Get().resolvedPath)
+        source = usdies.read_profile(prim.GetAttribute(S.FILE).Get().resolvedPath)
+        assert rendered.max_candela == pytest.approx(source.max_candela, rel=1e-12)
+        assert per_candela * rendered.max_candela == pytest.approx(
+            source.max_candela * b.multiplier, rel=1e-3)
         assert luminance(colour) == pytest.approx(
             Gf.Vec3d(Gf.ColorSpace("lin_rec709_scene").GetRGBToXYZ().GetRow(1)) * Gf.Vec3d(*colour),
             rel=1e-6)

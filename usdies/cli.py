@@ -135,7 +135,7 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
     reports = process(args.stages, args.output, jobs=args.jobs,
                       progress=False if args.quiet else None,
-                      allow_roots=tuple(args.allow_root or ()))
+                      allow_roots=tuple(args.allow_root or ()), target=args.target)
     for r in reports:
         if r.error:
             print(f"error: {r.error}", file=err)
@@ -148,6 +148,9 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
               + (f", {len(bad)} error(s)" if bad else ""), file=out)
         for lr in bad:
             print(f"  error: {lr.message}", file=err)
+        for lr in r.lights:
+            for w in lr.warnings:
+                print(f"  warning: {lr.path}: {w}", file=err)
     if args.report:
         from ._atomic import atomic_write_bytes
 
@@ -296,6 +299,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-root", action="append", metavar="DIR",
                    help="a folder profiles may also be read from (besides the folders of the "
                         "stage's layers); repeatable")
+    from .usd.interop import DEFAULT_TARGET, TARGETS
+
+    p.add_argument("--target", choices=tuple(TARGETS), default=DEFAULT_TARGET,
+                   help="the renderers the UsdLux inputs (inputs:intensity, the IES file) are "
+                        f"written for (default {DEFAULT_TARGET}): "
+                        + "; ".join(f"{t.name}: {t.renderers}" for t in TARGETS.values()))
     p.set_defaults(run=_cmd_process)
     p = sub.add_parser("validate", help="run the usdies and USD validators on stages")
     p.add_argument("stages", nargs="+", metavar="STAGE")

@@ -38,6 +38,7 @@ __all__ = [
     "max_intensity",
     "mean_over_c",
     "native_angles",
+    "projected_flux",
     "resampling_error",
     "tilt_factor",
 ]
@@ -376,6 +377,48 @@ def luminous_flux(profile: PhotometricProfile, method: str = "exact", *, samples
 
 
 # -- declared fluxes: what the file says, beside what the table integrates to -----------------
+def _projected_weights(v_deg: FloatArray) -> FloatArray:
+    """Weights w_j with sum_j w_j f_j = the integral over gamma in [0, 90 degrees] of
+    sin(gamma) cos(gamma) x (f linear between the nodes `v_deg`, zero outside them); the
+    nodes must include 90 when they pass it."""
+    g = np.radians(v_deg)
+    w = np.zeros_like(g)
+    if g.size < 2:
+        return w
+
+    def big_h(x: FloatArray) -> FloatArray:      # an antiderivative of sin x cos x
+        out: FloatArray = -np.cos(2.0 * x) / 4.0
+        return out
+
+    def big_g(x: FloatArray) -> FloatArray:      # an antiderivative of x sin x cos x
+        out: FloatArray = -x * np.cos(2.0 * x) / 4.0 + np.sin(2.0 * x) / 8.0
+        return out
+
+    a, b = g[:-1], g[1:]
+    front = b <= math.pi / 2 + 1e-12
+    d = b - a
+    wa = (b * (big_h(b) - big_h(a)) - (big_g(b) - big_g(a))) / d
+    wb = ((big_g(b) - big_g(a)) - a * (big_h(b) - big_h(a))) / d
+    w[:-1] += np.where(front, wa, 0.0)
+    w[1:] += np.where(front, wb, 0.0)
+    return w
+
+
+def projected_flux(profile: PhotometricProfile, tilt: float = 0.0) -> float:
+    """The cos-weighted flux of the front hemisphere, lumens: the integral over gamma < 90
+    degrees (around the light's -Z axis) of I x cos(gamma) dOmega, exact for the bilinear
+    interpolant (types A and B are resampled to type C first). A one-sided Lambertian emitter
+    (a UsdLux disk or rect light) shaped by the profile emits this times its on-axis scale."""
+    p = as_type_c(profile) if profile.photometric_type is not PhotometricType.C else profile
+    v = np.asarray(p.vertical_angles, dtype=np.float64)
+    c_int = _c_integral(p)
+    if v[0] < 90.0 < v[-1] and not np.any(np.isclose(v, 90.0, rtol=0.0, atol=1e-12)):
+        # the interpolant is linear across 90: add its value there as a node
+        c_int = np.interp(np.union1d(v, [90.0]), v, c_int)
+        v = np.union1d(v, [90.0])
+    return float(_projected_weights(v) @ c_int) * tilt_factor(profile, tilt)
+
+
 def lamp_flux(profile: PhotometricProfile) -> float | None:
     """The flux of the bare lamps as the file declares it, lumens (before the luminaire's
     losses; what relative photometry is normalised to).

@@ -17,6 +17,7 @@ import re
 
 import numpy as np
 
+from ..errors import WriteError
 from ..profile import (
     Diagnostic,
     FloatArray,
@@ -516,16 +517,23 @@ def _wrap(values: FloatArray | list[float], width: int = 132) -> list[str]:
     return lines
 
 
-def write_ies(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None:
-    """Write `profile` as an LM-63-2019 file that reads back to an equal profile.
+def write_ies(profile: PhotometricProfile, path: str | os.PathLike[str], *,
+              version: str = "2019") -> None:
+    """Write `profile` as an LM-63-2019 (or, with ``version="2002"``, LM-63-2002) file that
+    reads back to an equal profile.
 
-    The candela values are written after every multiplier (multiplier and ballast factor 1);
+    LM-63-2002 is what renderers' IES readers know best: its third number on the ballast line
+    is "future use", written as 1, where 2019 writes the file-generation type (which some
+    readers wrongly multiply into the candela). The candela values are written after every
+    multiplier (multiplier and ballast factor 1);
     angles and candela are written with the shortest digits that read back exactly, the opening
     in metres. Keywords are
     kept in order (with ``[MORE]`` for multi-line values) and the keywords LM-63-2019 requires
     are added when missing. The file is written atomically (a temporary file, then renamed).
     """
-    lines = ["IES:LM-63-2019"]
+    if version not in ("2019", "2002"):
+        raise WriteError(f"LM-63 version must be 2019 or 2002, not {version!r}", path)
+    lines = ["IES:LM-63-2019" if version == "2019" else "IESNA:LM-63-2002"]
     present = {k for k, _ in profile.keywords}
     kws = list(profile.keywords)
     if profile.eulumdat is not None and not kws:
@@ -534,7 +542,7 @@ def write_ies(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
                                     ("LUMINAIRE", e.luminaire_name), ("TEST", e.report_number),
                                     ("ISSUEDATE", e.date_user)) if v]
         present = {k for k, _ in kws}
-    for k in _REQUIRED_2019:
+    for k in _REQUIRED_2019 if version == "2019" else ("TEST", "MANUFAC"):
         if k not in present:
             kws.append((k, ""))
     for k, v in kws:
@@ -560,7 +568,11 @@ def write_ies(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
                            str(profile.vertical_angles.size), str(profile.horizontal_angles.size),
                            str(ptype), "2"] + [_fmt(d) for d in dims]))
     gen = profile.multipliers.file_generation_type
-    lines.append(f"1 {_fmt(gen) if gen is not None else '1.00001'} {_fmt(profile.input_watts)}")
+    if version == "2002":
+        lines.append(f"1 1 {_fmt(profile.input_watts)}")
+    else:
+        lines.append(f"1 {_fmt(gen) if gen is not None else '1.00001'} "
+                     f"{_fmt(profile.input_watts)}")
     lines.extend(_wrap(profile.vertical_angles))
     lines.extend(_wrap(profile.horizontal_angles))
     for row in profile.candela:

@@ -19,12 +19,13 @@ from typing import Any
 from .._atomic import publish, temporary_beside
 from .._version import __version__
 from .assets import relative_asset
+from .controls import SHAPING_NEUTRAL
 from .results import LightResult
 from .schema import BAKED
 
 __all__ = ["export_if_changed", "override_layer", "root_layer"]
 
-_TYPES = {"texture": "Asset", "layout": "Token", "inputs_hash": "String"}
+_TYPES = {"texture": "Asset", "layout": "Token", "inputs_hash": "String", "target": "Token"}
 """Sdf value type of each baked result (Float for the rest)."""
 
 
@@ -41,6 +42,8 @@ def _items(result: LightResult) -> tuple[list[tuple[str, Any, Any]], Any]:
                           Sdf.AssetPath(v) if key == "texture" else v))
     items.append(("inputs:shaping:ies:file", vt.Asset, Sdf.AssetPath(result.ies_file)))
     items.append(("inputs:shaping:ies:normalize", vt.Bool, False))
+    # the profile is the distribution: no cone, focus or angle scale on top of it
+    items.extend((name, vt.Float, value) for name, value in SHAPING_NEUTRAL.items())
     if result.usdlux_intensity is not None:
         items.append(("inputs:normalize", vt.Bool, True))
         items.append(("inputs:intensity", vt.Float, result.usdlux_intensity))

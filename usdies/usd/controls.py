@@ -16,7 +16,18 @@ from .._version import __version__
 from ..errors import UsdiesError
 from . import schema as F
 
-__all__ = ["LightError", "LightSettings", "check_controls", "inputs_hash", "read_light"]
+__all__ = ["SHAPING_NEUTRAL", "LightError", "LightSettings", "check_controls", "inputs_hash",
+           "read_light"]
+
+SHAPING_NEUTRAL = {
+    "inputs:shaping:cone:angle": 180.0,
+    "inputs:shaping:cone:softness": 0.0,
+    "inputs:shaping:focus": 0.0,
+    "inputs:shaping:ies:angleScale": 0.0,
+}
+"""UsdLux shaping inputs that would double up with the profile, and the value that makes each
+one shape nothing (a 180 degree cone restricts no direction; UsdLux's own fallback of 90 would
+cut a sphere light's upward light)."""
 
 
 class LightSettings(NamedTuple):
@@ -50,6 +61,10 @@ class LightSettings(NamedTuple):
     """inputs:exposure, stops."""
     color_space: str
     """The colour space inputs:color is in (UsdLux's default, lin_rec709_scene)."""
+    shaping: tuple[tuple[str, float], ...] = ()
+    """UsdLux shaping inputs authored with a value that would reshape the light on top of the
+    profile (cone angle below 180 degrees, softness, focus, IES angle scale), as (name,
+    value): the profile is the distribution, so the processor neutralises them."""
 
 
 class LightError(UsdiesError):
@@ -100,6 +115,12 @@ def read_light(prim: Any) -> LightSettings:
         with contextlib.suppress(Exception):
             space = str(Usd.ColorSpaceAPI.ComputeColorSpaceName(prim)) or space
     desired = get(F.DESIRED_FLUX, None)
+    shaping = []
+    for name, neutral in SHAPING_NEUTRAL.items():
+        v = values.get(name)
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and float(v) != neutral \
+                and not (name.endswith("cone:angle") and float(v) >= 180.0):
+            shaping.append((name, float(v)))
     return LightSettings(
         prim_type=str(prim.GetTypeName()), is_light=bool(prim.HasAPI(UsdLux.LightAPI)),
         file=file, resolved=resolved, mode=str(get(F.MODE, F.DEFAULT_MODE)),
@@ -108,7 +129,8 @@ def read_light(prim: Any) -> LightSettings:
         tilt=float(get(F.TILT, F.DEFAULT_TILT)),
         layout=str(get(F.BAKE_LAYOUT, F.DEFAULT_LAYOUT)),
         tolerance=float(get(F.BAKE_TOLERANCE, F.DEFAULT_TOLERANCE)),
-        color=color, exposure=float(get("inputs:exposure", 0.0)), color_space=space)
+        color=color, exposure=float(get("inputs:exposure", 0.0)), color_space=space,
+        shaping=tuple(shaping))
 
 
 def check_controls(s: LightSettings) -> None:
@@ -130,11 +152,12 @@ def check_controls(s: LightSettings) -> None:
                          s.file)
 
 
-def inputs_hash(profile_sha256: str, s: LightSettings) -> str:
-    """Hash of the profile's bytes and every setting that shapes a light's results (and the
-    usdies version): results whose stored hash differs are stale."""
-    key = {"profile": profile_sha256, "mode": s.mode, "desiredFlux": s.desired_flux,
-           "multiplier": s.multiplier, "tilt": s.tilt, "layout": s.layout,
-           "tolerance": s.tolerance, "color": list(s.color), "exposure": s.exposure,
-           "colorSpace": s.color_space, "type": s.prim_type, "usdies": __version__}
+def inputs_hash(profile_sha256: str, s: LightSettings, target: str) -> str:
+    """Hash of the profile's bytes, every setting that shapes a light's results, the renderer
+    target and the usdies version: results whose stored hash differs are stale."""
+    key = {"profile": profile_sha256, "target": target, "mode": s.mode,
+           "desiredFlux": s.desired_flux, "multiplier": s.multiplier, "tilt": s.tilt,
+           "layout": s.layout, "tolerance": s.tolerance, "color": list(s.color),
+           "exposure": s.exposure, "colorSpace": s.color_space, "type": s.prim_type,
+           "usdies": __version__}
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()

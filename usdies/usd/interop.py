@@ -1,32 +1,52 @@
-"""UsdLux interop: the inputs:intensity that makes a light emit the baked candela.
+"""UsdLux interop: what renderers that read IES files themselves are given, per target.
+
+Renderers do not read usdies' baked textures: they read ``inputs:shaping:ies:file`` and the
+light's ``inputs:intensity``. What they make of them differs, so each **target** (a family of
+renderers that agree) is one row of :data:`TARGETS`: where the file's C0 and C90 land, how the
+emitted intensity follows from ``inputs:intensity`` for each light type, and the evidence.
 
 UsdLux defines a light of intensity 1 and white colour to have a luminance of 1 nit, with
 
     L = intensity x 2^exposure x color (x the blackbody colour, normalised to luminance 1)
-        / surface area (when inputs:normalize is on).
+        / surface area (when inputs:normalize is on),
 
-A sphere light of radius r is a Lambertian emitter: its exitance is pi L, its flux pi L x 4 pi
-r^2, and it radiates the same intensity, flux / 4 pi = L x pi r^2, in every direction. With
-normalize on that is intensity x 2^exposure x Y(color) / 4 candela, whatever the radius, so
+and the ``usdlux`` renderers (Karma, RenderMan RIS, OpenUSD's hdEmbree) multiply it by the
+**raw candela** sampled from the IES file when ``inputs:shaping:ies:normalize`` is off. A
+sphere light is a Lambertian emitter radiating L x pi r^2 in every direction, so with normalize
+on it emits I(d) = intensity x 2^exposure x Y x cd(d) / 4 candela; a disk or rect light emits
+from its front face, I(d) = intensity x 2^exposure x Y x cos(theta) x cd(d), nothing behind.
+Hence (m the multiplier in profile mode):
 
-    inputs:intensity = 4 x I / (2^exposure x Y(color))
+* sphere, profile mode: intensity = 4 m / (E Y), which reproduces m x the file everywhere;
+* sphere, mask mode: intensity = 4 desired / (E Y flux), flux the file's luminous flux;
+* disk and rect, profile mode: intensity = m / (E Y), exact on the axis (cos 0 = 1) only;
+* disk and rect, mask mode: intensity = desired / (E Y projected), with ``projected`` the
+  cos-weighted flux of the front hemisphere (:func:`usdies.photometry.projected_flux`);
 
-gives a sphere light of peak radiant intensity I, which the IES shaping (its file's peak scaled
-to 1, ``inputs:shaping:ies:normalize`` off) then shapes. Y(color) is the luminance of
-``inputs:color`` in the prim's colour space, computed with colour-science (Bradford-adapted
-to the D65 white of USD's scene-linear spaces, which matches Gf.ColorSpace).
+with E = 2^exposure and Y(color) the luminance of ``inputs:color`` in the prim's colour space
+(colour-science, Bradford-adapted to the D65 white of USD's scene-linear spaces, which matches
+Gf.ColorSpace). Cylinder, mesh and other lights have no single factor: they get no
+inputs:intensity, and the processor says so per light.
 
-Disk and rect lights emit from one face along -Z: with normalize on, their on-axis intensity is
-intensity x 2^exposure x Y(color) (L x area), so the factor is 1 instead of 4.
+The profile renderers read (:func:`renderer_profile`) is written by usdies itself: type C,
+TILT applied, every multiplier folded in, the full 0-360 set of C planes laid out so that the
+target renderer puts usdies' C0 (the light's +X) where usdies' frame says, and zero written
+explicitly outside the measured vertical range.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["COLOUR_SPACES", "intensity_factor", "luminance", "usdlux_intensity"]
+from ..photometry import as_type_c, intensity_at, tilt_factor
+from ..profile import PhotometricProfile, PhotometricType, Symmetry, make_profile
+
+__all__ = ["COLOUR_SPACES", "DEFAULT_TARGET", "TARGETS", "Emission", "Target", "luminance",
+           "renderer_intensity", "renderer_profile"]
 
 COLOUR_SPACES = {
     "lin_rec709_scene": "ITU-R BT.709",
@@ -70,19 +90,171 @@ def luminance(color: tuple[float, float, float], space: str = "lin_rec709_scene"
     return w[0] * color[0] + w[1] * color[1] + w[2] * color[2]
 
 
-def intensity_factor(light_type: str) -> float | None:
-    """Radiant intensity (cd) per unit of intensity x 2^exposure x Y with normalize on, for a
-    light type, or None where no single factor exists (cylinder, dome, distant lights)."""
-    return {"SphereLight": 0.25, "DiskLight": 1.0, "RectLight": 1.0}.get(light_type)
+@dataclass(frozen=True)
+class Emission:
+    """How a renderer turns a light type's inputs:intensity into emitted intensity (with
+    ``inputs:normalize`` on and ``inputs:shaping:ies:normalize`` off)."""
+
+    factor: float
+    """Candela emitted on the light's axis per unit of intensity x 2^exposure x Y x the file's
+    candela there (1/4 for a sphere light)."""
+    cosine: bool
+    """True for a one-sided emitter: the intensity also falls as cos(theta) from the axis and
+    nothing is emitted behind it (disk and rect lights)."""
 
 
-def usdlux_intensity(candela: float, light_type: str, *, exposure: float = 0.0,
-                     color: tuple[float, float, float] = (1.0, 1.0, 1.0),
-                     space: str = "lin_rec709_scene") -> float | None:
-    """The inputs:intensity (normalize on) that makes a light's peak radiant intensity
-    `candela`; None for light types without a defined factor or a black colour."""
-    factor = intensity_factor(light_type)
+@dataclass(frozen=True)
+class Target:
+    """A family of renderers that read a UsdLux light with an IES profile the same way."""
+
+    name: str
+    """Name given to ``usdies process --target``."""
+    renderers: str
+    """Which renderers follow it."""
+    c_offset: float
+    """usdies' C angle (degrees; C0 = the light's +X, C90 = +Y) of the direction where the
+    renderer puts the file's C0."""
+    c_sign: int
+    """+1 when the file's C angles turn the same way as usdies' (counterclockwise seen from
+    above, from +X towards +Y), -1 when the renderer mirrors them."""
+    emission: dict[str, Emission]
+    """Light type -> its emission rule; a type not listed has no single intensity factor."""
+    evidence: str
+    """Where each convention comes from (measured, or read in source or documentation)."""
+
+    def usdies_c(self, file_c: np.ndarray) -> np.ndarray:
+        """usdies' C angle (degrees) of the direction where the renderer puts file angle C."""
+        out: np.ndarray = np.mod(self.c_offset + self.c_sign * np.asarray(file_c), 360.0)
+        return out
+
+
+_AREA = {"SphereLight": Emission(0.25, False), "DiskLight": Emission(1.0, True),
+         "RectLight": Emission(1.0, True)}
+
+TARGETS: dict[str, Target] = {
+    "usdlux": Target(
+        "usdlux", "Karma, RenderMan RIS, OpenUSD hdEmbree (the UsdLux reference)",
+        c_offset=180.0, c_sign=+1, emission=_AREA,
+        evidence="Azimuth: Karma, RIS and hdEmbree renders of the same test scenes agree "
+        "(field notes, 2026-12): C0 on the light's -X, C90 on -Y, i.e. usdies' frame turned "
+        "180 degrees about Z; hdEmbree takes phi from the direction towards the light "
+        "(OpenUSD source). Raw candela with ies:normalize off: Karma measured, RIS and "
+        "hdEmbree from their code. Sphere 1/4, disk and rect cos(theta): hdEmbree's area "
+        "light code and UsdLux's definition of normalize."),
+    "cycles": Target(
+        "cycles", "Blender Cycles (its IES reader, also vendored in hdEmbree's parser)",
+        c_offset=270.0, c_sign=-1, emission=_AREA,
+        evidence="Azimuth: Cycles renders (field notes, 2026-12) put C0 on the light's -Y and "
+        "C90 on -X, a mirror of usdies' frame. Intensity: UsdLux's definition, as for usdlux "
+        "(Blender's own importer does not read the IES file; see usdies.blender)."),
+}
+"""Every target usdies can author for, by name."""
+
+DEFAULT_TARGET = "usdlux"
+"""The target ``usdies process`` uses unless told otherwise."""
+
+
+def renderer_intensity(target: Target, light_type: str, *, mode: str, multiplier: float,
+                       desired_flux: float | None, flux: float, projected: float,
+                       exposure: float = 0.0,
+                       color: tuple[float, float, float] = (1.0, 1.0, 1.0),
+                       space: str = "lin_rec709_scene") -> float | None:
+    """The inputs:intensity (normalize on) that makes `target`'s renderers emit what usdies
+    means: in profile mode `multiplier` x the renderer profile's candela (on the axis only for
+    one-sided emitters), in mask mode `desired_flux` lumens.
+
+    Args:
+        flux: luminous flux of the renderer profile, lm.
+        projected: its cos-weighted flux over the front hemisphere, lm (one-sided emitters).
+
+    Returns None for a light type without a single factor, a black colour, or a profile
+    that emits nothing where the light can emit.
+    """
+    rule = target.emission.get(light_type)
     y = luminance(color, space)
-    if factor is None or y <= 0:
+    if rule is None or not y > 0:
         return None
-    return float(candela / (factor * 2.0 ** exposure * y))
+    scale = rule.factor * 2.0 ** exposure * y
+    if mode == "mask":
+        emitted = projected if rule.cosine else flux
+        # a one-sided light whose profile puts (almost) nothing in front of it cannot be
+        # scaled to a flux: less than a millionth of the light there is nothing
+        if not emitted > 1e-6 * flux or desired_flux is None:
+            return None
+        value = float(desired_flux) / (scale * emitted)
+    else:
+        value = multiplier / scale
+    return value if math.isfinite(value) else None
+
+
+# -- the profile renderers read ---------------------------------------------------------------
+def _unfolded_c(profile: PhotometricProfile) -> np.ndarray:
+    """usdies C angles (degrees, 0..360 inclusive) between which the profile's intensity is
+    linear in C: the stored planes and their images under the profile's symmetry (a node just
+    inside each edge of a partial range keeps its drop to zero sharp)."""
+    h = np.asarray(profile.horizontal_angles, dtype=np.float64)
+    sym = profile.symmetry
+    if sym is Symmetry.ROTATIONAL:
+        nodes = np.array([0.0, 90.0, 180.0, 270.0])
+    elif sym is Symmetry.QUADRANT:
+        nodes = np.concatenate([h, 180.0 - h, 180.0 + h, 360.0 - h])
+    elif sym is Symmetry.BILATERAL_0_180:
+        nodes = np.concatenate([h, 360.0 - h])
+    elif sym is Symmetry.BILATERAL_90_270:
+        nodes = np.concatenate([h, 180.0 - h])
+    elif sym is Symmetry.NONE:
+        nodes = h
+        if h[-1] == 360.0 and not np.array_equal(profile.candela[0], profile.candela[-1]):
+            # the file's C0 and C360 planes disagree: usdies reads C0 at 0 and the C360 plane
+            # just below 360, so the seam needs a node on each side once it is turned
+            nodes = np.concatenate([h, [360.0 - 1e-5]])
+    else:  # a partial range: zero outside it, with sharp edges
+        eps = 1e-4
+        nodes = np.concatenate([h, [h[0] - eps, h[-1] + eps]])
+    nodes = np.mod(nodes, 360.0)
+    return np.unique(np.round(np.concatenate([nodes, [0.0, 360.0]]), 9))
+
+
+def _vertical_nodes(v: np.ndarray) -> np.ndarray:
+    """Vertical angles 0..180 for the written file: the measured ones, and where they stop
+    short of a pole, zero just outside them and at the pole (outside the measured range the
+    intensity is zero, never extended; written out so no reader pads it its own way)."""
+    eps = 1e-5   # the smallest step readers keep apart (usdies' own limit is 1e-6 degrees)
+    extra = []
+    if v[0] > 0.0:
+        extra += [0.0, max(v[0] - eps, 0.0)]
+    if v[-1] < 180.0:
+        extra += [min(v[-1] + eps, 180.0), 180.0]
+    return np.unique(np.concatenate([v, extra]))
+
+
+def renderer_profile(profile: PhotometricProfile, target: Target,
+                     tilt: float = 0.0) -> PhotometricProfile:
+    """The profile written for `target`'s renderers to read: type C (types A and B resampled
+    by :func:`usdies.photometry.as_type_c`), the TILT factor at `tilt` degrees and every
+    multiplier folded into the candela, no TILT data, vertical angles 0..180 and the full
+    0-360 set of C planes, turned or mirrored by the target's azimuth rule so that the
+    renderer puts each of usdies' directions where usdies' frame says.
+
+    Between its angles the file's bilinear interpolant equals usdies' (every node is a node
+    or a point on a linear piece of the original's), so its flux is the profile's.
+    """
+    p = as_type_c(profile) if profile.photometric_type is not PhotometricType.C else profile
+    c_nodes = _unfolded_c(p)
+    file_c = np.unique(np.mod((c_nodes - target.c_offset) * target.c_sign, 360.0))
+    file_c = np.unique(np.concatenate([file_c[file_c < 360.0 - 1e-9], [360.0]]))
+    if file_c[0] > 1e-9:
+        file_c = np.concatenate([[0.0], file_c])
+    gamma = _vertical_nodes(np.asarray(p.vertical_angles, dtype=np.float64))
+    table = intensity_at(p, target.usdies_c(file_c)[:, None], gamma[None, :])
+    table *= tilt_factor(profile, tilt)
+    measured = (gamma >= p.vertical_angles[0]) & (gamma <= p.vertical_angles[-1])
+    table[:, ~measured] = 0.0
+    keywords = tuple((k, v) for k, v in profile.keywords
+                     if k in ("MANUFAC", "LUMCAT", "LUMINAIRE", "LAMPCAT", "LAMP", "TEST"))
+    keywords += (("_USDIES", f"renderer profile for target {target.name}: type C, TILT and "
+                  "multipliers applied, C planes laid out for the target's azimuth rule"),)
+    return make_profile(gamma, file_c, table, lamp_count=profile.lamp_count,
+                        lumens_per_lamp=profile.lumens_per_lamp,
+                        input_watts=profile.input_watts, opening=profile.opening.signed,
+                        keywords=keywords)

@@ -30,6 +30,7 @@ from . import schema
 from .assets import allowed_roots
 from .author import export_if_changed, override_layer, root_layer
 from .controls import LightError, LightSettings, check_controls, read_light
+from .interop import DEFAULT_TARGET, TARGETS
 from .results import LightResult, compute_result
 from .schema import API_NAME, FILE
 from .store import TextureStore, prepare_output
@@ -53,6 +54,8 @@ class LightReport:
     """Texture path relative to the output folder."""
     intensity: float | None = None
     """photometric:baked:intensity, candela."""
+    warnings: list[str] = field(default_factory=list)
+    """What the results cannot do or what the processor changed (processed all the same)."""
 
 
 @dataclass
@@ -87,6 +90,8 @@ class StageReport:
         d["errors"] = [{"path": lr.path, "file": lr.file, "message": lr.message}
                        for lr in self.lights if lr.status == "error"]
         d["errors"] += [{"path": None, "file": self.stage, "message": m} for m in self.problems]
+        d["warnings"] = [{"path": lr.path, "file": lr.file, "message": m}
+                         for lr in self.lights for m in lr.warnings]
         return d
 
 
@@ -98,17 +103,26 @@ def _output_names(stage_path: str, outdir: str) -> tuple[str, str]:
 
 
 def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = None,
-                  allow_roots: tuple[str, ...] = ()) -> StageReport:
+                  allow_roots: tuple[str, ...] = (),
+                  target: str = DEFAULT_TARGET) -> StageReport:
     """Process one stage into `outdir` (see the module notes). Never raises for bad input:
     problems are in the report.
 
     Args:
         allow_roots: folders profiles may also be read from, besides those of the stage's own
             layers (a profile anywhere else is an error for its lights).
+        target: the renderers the UsdLux inputs are authored for (a name of
+            :data:`usdies.usd.interop.TARGETS`).
+
+    Raises:
+        UsdiesError: `target` is not a known target (a usage error, not bad input).
     """
     from pxr import Tf, Usd
 
     schema.ensure_registered()
+    if target not in TARGETS:
+        raise UsdiesError(f"unknown target {target!r}; known targets: {', '.join(TARGETS)}")
+    renderers = TARGETS[target]
     outdir = os.path.abspath(outdir)
     report = StageReport(stage=stage_path, output=None)
     try:
@@ -156,7 +170,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             computed[s] = sha
             continue
         try:
-            computed[s] = compute_result(s, sha, store, outdir, photo_out)
+            computed[s] = compute_result(s, sha, store, outdir, photo_out, renderers)
         except LightError as exc:
             computed[s] = exc
     lights: list[tuple[Any, str, LightResult]] = []
@@ -169,7 +183,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         distinct.add((result.profile_sha256, s.layout, s.tolerance))
         lights.append((prim, path, result))
         report.lights.append(LightReport(path, s.file, "baked", texture=result.store_path,
-                                         intensity=result.intensity))
+                                         intensity=result.intensity,
+                                         warnings=list(result.warnings)))
     report.profiles_baked = store.baked - before
     report.profiles_distinct = len(distinct)
     layer = override_layer(lights, os.path.basename(stage_path))
@@ -209,22 +224,23 @@ def _bake(s: LightSettings, store: TextureStore) -> str:
 _worker_stores: dict[str, TextureStore] = {}
 
 
-def _process_one(args: tuple[str, str, tuple[str, ...]]) -> StageReport:
-    stage_path, outdir, roots = args
+def _process_one(args: tuple[str, str, tuple[str, ...], str]) -> StageReport:
+    stage_path, outdir, roots, target = args
     store = _worker_stores.setdefault(outdir, TextureStore(os.path.abspath(outdir)))
     try:
-        return process_stage(stage_path, outdir, store=store, allow_roots=roots)
+        return process_stage(stage_path, outdir, store=store, allow_roots=roots, target=target)
     except Exception as exc:  # a bug or a USD crash in one stage must not lose the others
         return StageReport(stage=stage_path, output=None,
                            error=f"{stage_path}: internal error: {type(exc).__name__}: {exc}")
 
 
 def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | None = None,
-            allow_roots: tuple[str, ...] = ()) -> list[StageReport]:
+            allow_roots: tuple[str, ...] = (),
+            target: str = DEFAULT_TARGET) -> list[StageReport]:
     """Process many stages into `outdir`, in `jobs` parallel processes.
 
-    `allow_roots`: folders profiles may be read from besides the stages' own (see
-    :func:`process_stage`).
+    `allow_roots`: folders profiles may be read from besides the stages' own; `target`: the
+    renderers the UsdLux inputs are authored for (see :func:`process_stage`).
 
     A progress bar is shown on a terminal (`progress` None: when stderr is a TTY). Reports
     come back in the order of `stages`; a stage that fails never stops the others.
@@ -232,7 +248,9 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
     import sys
 
     show = sys.stderr.isatty() if progress is None else progress
-    work = [(s, outdir, tuple(allow_roots)) for s in stages]
+    if target not in TARGETS:
+        raise UsdiesError(f"unknown target {target!r}; known targets: {', '.join(TARGETS)}")
+    work = [(s, outdir, tuple(allow_roots), target) for s in stages]
     bar = None
     if show:
         from tqdm import tqdm

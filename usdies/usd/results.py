@@ -15,7 +15,7 @@ from ..errors import UsdiesError
 from ..photometry import lamp_flux, tilt_factor
 from .assets import relative_asset
 from .controls import LightError, LightSettings, inputs_hash
-from .interop import usdlux_intensity
+from .interop import Target, renderer_intensity
 from .schema import BAKED
 from .store import TextureStore
 
@@ -51,12 +51,17 @@ class LightResult:
     """sha256 of the profile's bytes."""
     store_path: str
     """The texture's path relative to the output folder (for the report)."""
+    target: str
+    """photometric:baked:target: the renderer target the UsdLux inputs are authored for."""
     ies_file: str
-    """inputs:shaping:ies:file: asset path of the profile renderers read, relative to the
-    override layer."""
+    """inputs:shaping:ies:file: asset path of the renderer-facing profile (written for the
+    target), relative to the override layer."""
     usdlux_intensity: float | None
     """inputs:intensity for renderers that read the IES file (None: not authored for this
     light type)."""
+    warnings: tuple[str, ...] = ()
+    """What the light's results cannot do or what the processor changed (e.g. no
+    inputs:intensity for a cylinder light, shaping inputs neutralised)."""
 
     def baked_attributes(self) -> dict[str, Any]:
         """Attribute name -> value of every photometric:baked:* result (None: not authored)."""
@@ -64,7 +69,7 @@ class LightResult:
 
 
 def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
-                   override_layer: str) -> LightResult:
+                   override_layer: str, target: Target) -> LightResult:
     """The results for a light's controls, once the store has baked its profile.
 
     Args:
@@ -74,6 +79,7 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
         outdir: the output folder.
         override_layer: path of the override layer the results are authored in (asset paths
             are relative to it).
+        target: the renderers the UsdLux inputs are authored for.
 
     Raises:
         LightError: the bake failed, or mask mode on a profile that emits no light.
@@ -92,14 +98,34 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
     else:
         mult = s.multiplier
     folder = os.path.dirname(override_layer)
+    try:
+        rfile = store.renderer_file(sha, profile, s.tilt, target)
+    except (OSError, UsdiesError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise LightError(f"cannot write the renderer-facing profile: {reason}",
+                         s.file) from None
+    usdlux = renderer_intensity(target, s.prim_type, mode=s.mode, multiplier=mult,
+                                desired_flux=s.desired_flux, flux=rfile.flux,
+                                projected=rfile.projected, exposure=s.exposure, color=s.color,
+                                space=s.color_space)
+    warnings = []
+    if usdlux is None:
+        why = (f"a {s.prim_type or 'typeless'} light has no single intensity factor for "
+               f"target {target.name}" if s.prim_type not in target.emission else
+               "its colour is black, or the profile puts no light in front of a one-sided "
+               "light that mask mode could scale")
+        warnings.append(f"inputs:intensity is not authored: {why}; renderers that read "
+                        "the IES file will not show the photometric power")
+    if s.shaping:
+        names = ", ".join(f"{n} = {v:g}" for n, v in s.shaping)
+        warnings.append(f"shaping inputs would double up with the profile ({names}); the "
+                        "override layer neutralises them")
     return LightResult(
         texture="./" + os.path.relpath(result.path, folder).replace(os.sep, "/"),
         layout=result.layout, max_intensity=max_int, integrated_flux=flux,
         declared_flux=lamp_flux(profile), multiplier=mult, intensity=max_int * mult,
-        texture_error=result.error, inputs_hash=inputs_hash(sha, s), profile_sha256=sha,
+        texture_error=result.error, inputs_hash=inputs_hash(sha, s, target.name),
+        target=target.name, profile_sha256=sha,
         store_path=os.path.relpath(result.path, outdir),
-        ies_file=relative_asset(s.resolved, folder),  # type: ignore[arg-type]
-        # UsdLux intensity for the peak: the IES shaping scales the file's peak to 1
-        usdlux_intensity=usdlux_intensity(profile.max_candela * f * mult, s.prim_type,
-                                          exposure=s.exposure, color=s.color,
-                                          space=s.color_space))
+        ies_file=relative_asset(rfile.path, folder), usdlux_intensity=usdlux,
+        warnings=tuple(warnings))

@@ -103,6 +103,7 @@ BAKED = {
     "intensity": "photometric:baked:intensity",
     "texture_error": "photometric:baked:textureError",
     "inputs_hash": "photometric:baked:inputsHash",
+    "target": "photometric:baked:target",
 }
 """Python name -> attribute name of every baked result, in the schema's order."""
 
@@ -134,6 +135,9 @@ VALIDATORS = (
     Validator("BakedResultsCurrent",
               "The photometric:baked:* results exist and match the inputs hash."),
     Validator("BakedTextureExists", "photometric:baked:texture resolves to an existing image."),
+    Validator("ShapingNotDoubled",
+              "No UsdLux cone, focus or IES angle scale reshapes a photometric light on top of "
+              "its profile."),
 )
 """Every validator, in the order ``usdies validate`` runs them."""
 
@@ -233,6 +237,8 @@ class BakedResults:
     """Reconstruction error of the texture, fraction of the peak candela."""
     inputs_hash: str | None
     """Hash of the profile bytes and settings the results were computed from."""
+    target: str | None
+    """The renderer target the UsdLux inputs were authored for (``usdlux``, ``cycles``)."""
 
 
 def baked(prim: Any) -> BakedResults:

@@ -12,18 +12,35 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from dataclasses import dataclass
 
 from .._atomic import remove_stale_temporaries
 from .._version import __version__
 from ..bake import BakeResult, bake_profile
 from ..errors import UsdiesError
+from ..formats import write_ies
+from ..photometry import luminous_flux, projected_flux
 from ..profile import PhotometricProfile
 from .assets import parse_profile, read_asset
+from .interop import Target, renderer_profile
 
-__all__ = ["TextureStore", "prepare_output"]
+__all__ = ["RendererFile", "TextureStore", "prepare_output"]
 
 BakeKey = tuple[str, str, float]
 """(profile sha256, layout, tolerance): what a texture is baked from."""
+
+
+@dataclass(frozen=True)
+class RendererFile:
+    """A profile written for a target's renderers (see
+    :func:`usdies.usd.interop.renderer_profile`), in the store."""
+
+    path: str
+    """The LM-63-2002 file."""
+    flux: float
+    """Its luminous flux, lumens (lm)."""
+    projected: float
+    """Its cos-weighted flux over the front hemisphere, lumens (lm)."""
 
 
 class TextureStore:
@@ -40,6 +57,7 @@ class TextureStore:
         self._results: dict[BakeKey, tuple[BakeResult, PhotometricProfile]] = {}
         self._errors: dict[BakeKey, UsdiesError] = {}
         self._profiles: dict[str, tuple[bytes, str]] = {}
+        self._renderer: dict[tuple[str, float, str], RendererFile] = {}
 
     def profile_bytes(self, resolved: str) -> tuple[bytes, str]:
         """A resolved profile's bytes and their sha256 (read once per process)."""
@@ -71,6 +89,25 @@ class TextureStore:
         if key in self._errors:
             raise self._errors[key]
         return self._results[key]
+
+
+    def renderer_file(self, sha: str, profile: PhotometricProfile, tilt: float,
+                      target: Target) -> RendererFile:
+        """The renderer-facing profile of a parsed profile at a tilt for a target, written
+        once into the store (``<hash>.ies``, named by the profile's bytes, the tilt, the target
+        and the usdies version; a file already there is complete: writes are atomic)."""
+        key = (sha, tilt, target.name)
+        if key not in self._renderer:
+            name = hashlib.sha256(f"{sha}|{tilt!r}|{target.name}|{__version__}".encode()) \
+                .hexdigest()[:24]
+            path = os.path.join(self.textures, f"{name}.ies")
+            rp = renderer_profile(profile, target, tilt)
+            if not os.path.isfile(path):
+                os.makedirs(self.textures, exist_ok=True)
+                write_ies(rp, path, version="2002")
+            self._renderer[key] = RendererFile(path, luminous_flux(rp).value,
+                                               projected_flux(rp))
+        return self._renderer[key]
 
 
 def _bake_into(textures: str, data: bytes, sha: str, resolved: str, layout: str,

@@ -17,7 +17,7 @@ from pxr import UsdLux, UsdValidation
 from ..errors import UsdiesError
 from . import schema as F
 from .assets import parse_profile, read_asset
-from .controls import inputs_hash, read_light
+from .controls import SHAPING_NEUTRAL, inputs_hash, read_light
 
 __all__ = ["PLUGIN", "VALIDATOR_NAMES", "validate_stage"]
 
@@ -89,7 +89,8 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
     s = read_light(prim)
     attr = prim.GetAttribute(F.BAKED["inputs_hash"])
     stored = attr.Get() if attr and attr.HasAuthoredValue() else None
-    missing = [n for n in F.BAKED.values() if n != F.BAKED["declared_flux"]
+    missing = [n for n in F.BAKED.values() if n not in (F.BAKED["declared_flux"],
+                                                         F.BAKED["target"])
                and not (prim.GetAttribute(n) and prim.GetAttribute(n).HasAuthoredValue())]
     if missing:
         return [_error("BakedResultsMissing", prim,
@@ -103,7 +104,9 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
         return []
     import hashlib
 
-    if stored != inputs_hash(hashlib.sha256(data).hexdigest(), s):
+    target_attr = prim.GetAttribute(F.BAKED["target"])
+    target = str(target_attr.Get()) if target_attr and target_attr.HasAuthoredValue() else ""
+    if stored != inputs_hash(hashlib.sha256(data).hexdigest(), s, target):
         return [_error("BakedResultsStale", prim,
                        f"{prim.GetPath()}: baked results are stale: the profile or a setting "
                        "changed since they were computed (run usdies process again)",
@@ -125,6 +128,17 @@ def _texture_exists(prim: Any, _time: Any = None) -> list[Any]:
     return []
 
 
+def _shaping_not_doubled(prim: Any, _time: Any = None) -> list[Any]:
+    if not _photometric(prim):
+        return []
+    s = read_light(prim)
+    return [_error("ShapingDoublesUp", prim,
+                   f"{prim.GetPath()}: {name} = {value:g} would reshape the light on top of "
+                   f"its profile (the profile is the distribution; usdies process neutralises "
+                   f"it to {SHAPING_NEUTRAL[name]:g})", name, _E.Warn)
+            for name, value in s.shaping]
+
+
 _TASKS = {
     "ProfileResolves": _profile_resolves,
     "ProfileReadable": _profile_readable,
@@ -132,6 +146,7 @@ _TASKS = {
     "AppliedToLight": _applied_to_light,
     "BakedResultsCurrent": _baked_current,
     "BakedTextureExists": _texture_exists,
+    "ShapingNotDoubled": _shaping_not_doubled,
 }
 
 
