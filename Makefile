@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench stages clean
+.PHONY: demo test lint bench stages clean bpy
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -14,6 +14,21 @@ $(BIN)/python:
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[usd,dev,chart]'
 	touch $(STAMP)
+
+# Blender Cycles as a real renderer in the tests: bpy 5.0.1 is Blender as a Python module for
+# Python 3.11 and pins numpy<2, so it gets a venv of its own and runs as a subprocess
+BPY_PYTHON ?= $(shell command -v python3.11 || command -v python3)
+BPY_VENV   := .venv-bpy
+BPY_STAMP  := $(BPY_VENV)/.installed
+
+$(BPY_STAMP):
+	$(BPY_PYTHON) -m venv $(BPY_VENV)
+	$(BPY_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(BPY_VENV)/bin/python -m pip install --quiet bpy==5.0.1 'numpy<2'
+	$(BPY_VENV)/bin/python -c "import bpy; assert bpy.app.version_string == '5.0.1'"
+	touch $(BPY_STAMP)
+
+bpy: $(BPY_STAMP)
 
 STAGES := gallery street office
 
@@ -41,7 +56,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check usdies tests benchmarks stages
 	$(BIN)/mypy usdies
 
-test: lint
+test: lint $(BPY_STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
@@ -56,4 +71,4 @@ stages: $(STAMP)
 	$(BIN)/python stages/generate_stages.py
 
 clean:
-	rm -rf $(VENV) demo-output
+	rm -rf $(VENV) $(BPY_VENV) demo-output

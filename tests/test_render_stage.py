@@ -102,3 +102,22 @@ def test_render_command_writes_images_and_prints_errors(tmp_path: Path,
     assert main(["render", "stage", str(tmp_path / "stages" / "office.usda"), "-o",
                  str(tmp_path / "x.png")]) == 1            # not processed: a clear error
     assert "not processed" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("target", ["usdlux", "cycles"])
+def test_render_as_a_target_shows_what_its_renderers_show(tmp_path: Path, target: str) -> None:
+    """A stage processed for a target and rendered --as that target (the UsdLux inputs alone:
+    the IES file it was given, inputs:intensity, the target's azimuth and light-type rules)
+    agrees with the reference from the full profile; rendered as the other target, the
+    asymmetric street light lands mirrored or turned, far off."""
+    for name in ("street_type2.ies",):
+        shutil.copyfile(ROOT / "stages" / "profiles" / name, tmp_path / name)
+    floor_stage(tmp_path / "floor.usda", tmp_path / "street_type2.ies")
+    process_stage(str(tmp_path / "floor.usda"), str(tmp_path / "out"), target=target)
+    out = str(tmp_path / "out" / "floor.usda")
+    ref = render_stage(out, width=64, height=64, reference=True)
+    same = compare(render_stage(out, width=64, height=64, as_target=target), ref)
+    assert same.rms_relative < 0.002 if target == "usdlux" else same.rms_relative < 0.01
+    other = "cycles" if target == "usdlux" else "usdlux"
+    wrong = compare(render_stage(out, width=64, height=64, as_target=other), ref)
+    assert wrong.rms_relative > 0.1

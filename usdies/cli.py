@@ -242,7 +242,8 @@ def _cmd_render_stage(args: argparse.Namespace, out: TextIO, err: TextIO) -> int
     base, ext = os.path.splitext(args.output)
     ext = ext or ".png"
     try:
-        main_render = render_stage(args.stage, width=w, height=h, reference=args.reference)
+        main_render = render_stage(args.stage, width=w, height=h, reference=args.reference,
+                                   as_target=args.as_target)
         ref = None
         if args.compare:
             ref = main_render if args.reference else render_stage(args.stage, width=w, height=h,
@@ -259,7 +260,8 @@ def _cmd_render_stage(args: argparse.Namespace, out: TextIO, err: TextIO) -> int
             write_rgb(f"{base}-difference{ext}",
                       false_colour(rel * 100, ref.hit, label="% diff", vmax=5.0))
             c = compare(main_render, ref)
-            print(f"{args.stage}: baked vs reference over {c.lit_pixels} lit pixels: "
+            what = f"as {args.as_target}" if args.as_target else "baked"
+            print(f"{args.stage}: {what} vs reference over {c.lit_pixels} lit pixels: "
                   f"RMS relative error {c.rms_relative:.4%}, max {c.max_relative:.4%}",
                   file=out)
         if args.illuminance:
@@ -324,6 +326,10 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("stage", metavar="STAGE", help="a stage written by usdies process")
     rs.add_argument("-o", "--output", required=True, metavar="OUT.png")
     rs.add_argument("--size", type=_size, default=(480, 270), metavar="WxH")
+    rs.add_argument("--as", dest="as_target", choices=tuple(TARGETS), default=None,
+                    help="render what that target's renderers show from the UsdLux inputs "
+                         "(the IES file they read, inputs:intensity) instead of the baked "
+                         "texture")
     rs.add_argument("--reference", action="store_true",
                     help="light from the full profiles instead of the baked textures")
     rs.add_argument("--compare", action="store_true",

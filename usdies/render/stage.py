@@ -60,6 +60,56 @@ class _Light:
     texture: FloatArray           # 1D (N,) or 2D (H, W), 0..1
     profile: Any                  # PhotometricProfile for the reference
     scale: float                  # reference: multiplier x tilt factor
+    consumer: Any = None          # as a target's renderers read the UsdLux inputs (_Consumer)
+
+
+@dataclass(frozen=True)
+class _Consumer:
+    """A light as a target's renderers emit it, from the UsdLux inputs alone: the IES file
+    they read, its raw candela, the target's azimuth rule and light-type emission rule."""
+
+    ies: Any                      # PhotometricProfile of inputs:shaping:ies:file
+    target: Any                   # usdies.usd.interop.Target
+    scale: float                  # candela per file candela on the axis
+    cosine: bool                  # one-sided emitter (x cos, nothing behind)
+
+    def emitted(self, local: FloatArray) -> FloatArray:
+        gamma, c = light_angles(local)
+        # the renderer reads the file at its own azimuth: the file angle whose usdies C this is
+        file_c = np.mod((c - self.target.c_offset) * self.target.c_sign, 360.0)
+        from ..photometry import intensity_at
+
+        out: FloatArray = intensity_at(self.ies, file_c, gamma) * self.scale
+        if self.cosine:
+            out = out * np.clip(-local[:, 2], 0.0, None)
+        return out
+
+
+def _consumer(prim: Any, target_name: str) -> _Consumer:
+    """How `target_name`'s renderers would emit a processed light (see
+    :mod:`usdies.usd.interop`); a light they would not light up is an error."""
+    from ..usd.assets import parse_profile, read_asset
+    from ..usd.controls import read_light
+    from ..usd.interop import TARGETS, luminance
+
+    target = TARGETS[target_name]
+    s = read_light(prim)
+    rule = target.emission.get(s.prim_type)
+    ies = prim.GetAttribute("inputs:shaping:ies:file")
+    asset = ies.Get() if ies else None
+    if rule is None or asset is None or not asset.resolvedPath:
+        raise UsdiesError(f"{prim.GetPath()}: a {s.prim_type} light with "
+                          f"{'no IES file' if rule is not None else 'no emission rule'} for "
+                          f"target {target_name}: it cannot be rendered as that renderer")
+    intensity = prim.GetAttribute("inputs:intensity")
+    value = float(intensity.Get()) if intensity and intensity.HasAuthoredValue() else 1.0
+    normalize = prim.GetAttribute("inputs:normalize")
+    if not (normalize and normalize.Get()):
+        raise UsdiesError(f"{prim.GetPath()}: inputs:normalize is off; render it --as a target "
+                          "after usdies process (which turns it on)")
+    scale = rule.factor * value * 2.0 ** s.exposure * luminance(s.color, s.color_space)
+    return _Consumer(parse_profile(read_asset(asset.resolvedPath), asset.resolvedPath), target,
+                     scale, rule.cosine)
 
 
 def camera_rays(stage: Any, width: int, height: int,
@@ -98,7 +148,7 @@ def intersect(origin: FloatArray, dirs: FloatArray,
     return best, which
 
 
-def _lights(stage: Any) -> list[_Light]:
+def _lights(stage: Any, as_target: str | None = None) -> list[_Light]:
     from ..photometry import tilt_factor
     from ..usd.assets import parse_profile, read_asset
     from ..usd.controls import read_light
@@ -113,13 +163,21 @@ def _lights(stage: Any) -> list[_Light]:
             profile = parse_profile(read_asset(s.resolved), s.resolved)
             scale = float(b.multiplier or 0.0) * tilt_factor(profile, s.tilt)
         out.append(_Light(position, to_local, float(b.intensity), b.layout,
-                          tex[0] if b.layout == "1d" else tex, profile, scale))
+                          tex[0] if b.layout == "1d" else tex, profile, scale,
+                          _consumer(prim, as_target) if as_target else None))
     return out
 
 
 def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
-                 reference: bool = False) -> Render:
-    """Render a processed stage (the output of ``usdies process``) from its camera."""
+                 reference: bool = False, as_target: str | None = None) -> Render:
+    """Render a processed stage (the output of ``usdies process``) from its camera.
+
+    By default from the baked results (texture x photometric:baked:intensity), as a real-time
+    engine would; with `reference` from the full profiles; with `as_target` (``usdlux``,
+    ``cycles``) as that target's renderers would from the UsdLux inputs alone (the IES file of
+    inputs:shaping:ies:file, its raw candela, inputs:intensity, exposure and colour, the
+    target's azimuth and light-type rules: see :mod:`usdies.usd.interop`).
+    """
     from pxr import Usd
 
     from ..photometry import intensity
@@ -130,7 +188,12 @@ def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
     if stage is None:
         raise UsdiesError(f"{stage_path}: cannot open the stage")
     tris, albedo = stage_meshes(stage)
-    lights = _lights(stage)
+    if as_target is not None:
+        from ..usd.interop import TARGETS
+
+        if as_target not in TARGETS:
+            raise UsdiesError(f"unknown target {as_target!r}; known: {', '.join(TARGETS)}")
+    lights = _lights(stage, as_target)
     origin, dirs = camera_rays(stage, width, height, tris)
     flat = dirs.reshape(-1, 3)
     t, which = intersect(origin, flat, tris)
@@ -148,7 +211,9 @@ def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
         lvec = v / np.sqrt(d2)[:, None]
         cos = np.clip(np.einsum("ij,ij->i", normal, lvec), 0.0, None)
         local = (-lvec) @ light.to_local                         # light to surface, light frame
-        if reference:
+        if light.consumer is not None:
+            i = light.consumer.emitted(local)
+        elif reference:
             if light.profile is None:
                 raise UsdiesError("reference render needs the lights' profiles")
             i = intensity(light.profile, local) * light.scale

@@ -121,6 +121,11 @@ class Target:
     """Light type -> its emission rule; a type not listed has no single intensity factor."""
     evidence: str
     """Where each convention comes from (measured, or read in source or documentation)."""
+    uniform_grid: bool = False
+    """True when the renderer's reader assumes evenly spaced angles (Cycles' Catmull-Rom in
+    the table index): the file is then resampled onto an even grid."""
+    interpolation: str = "bilinear"
+    """How the renderer interpolates between the file's angles."""
 
     def usdies_c(self, file_c: np.ndarray) -> np.ndarray:
         """usdies' C angle (degrees) of the direction where the renderer puts file angle C."""
@@ -142,11 +147,22 @@ TARGETS: dict[str, Target] = {
         "hdEmbree from their code. Sphere 1/4, disk and rect cos(theta): hdEmbree's area "
         "light code and UsdLux's definition of normalize."),
     "cycles": Target(
-        "cycles", "Blender Cycles (its IES reader, also vendored in hdEmbree's parser)",
-        c_offset=270.0, c_sign=-1, emission=_AREA,
-        evidence="Azimuth: Cycles renders (field notes, 2026-12) put C0 on the light's -Y and "
-        "C90 on -X, a mirror of usdies' frame. Intensity: UsdLux's definition, as for usdlux "
-        "(Blender's own importer does not read the IES file; see usdies.blender)."),
+        "cycles", "Blender Cycles, through Blender's USD importer",
+        c_offset=270.0, c_sign=-1,
+        emission={"SphereLight": Emission(math.pi, False),
+                  "DiskLight": Emission(4.0 * math.pi, True),
+                  "RectLight": Emission(4.0 * math.pi, True)},
+        uniform_grid=True, interpolation="Catmull-Rom in the table index",
+        evidence="Measured with bpy 5.0.1 renders of a diffuse plane (tests/blender): C0 on "
+        "the light's -Y and C90 on -X, a mirror of usdies' frame (Cycles' svm/ies.h: "
+        "h = atan2(x, y) + pi); a point light of Strength P with an IES Texture node emits "
+        "P x cd / 177.83 W/sr (1/177.828 measured; 177.83 lm/W is Cycles' own constant, so "
+        "W/sr x 177.83 is candela), an area light 4 P x cd x cos(theta) / 177.83; Blender's "
+        "USD importer makes a sphere light a point light and a disk or rect light an area "
+        "light of energy pi x inputs:intensity x 2^exposure x color (usd_reader_light.cc). "
+        "Its reader treats uneven angle steps as even (Catmull-Rom in the index), so the "
+        "file is resampled onto an even grid. The importer ignores the IES file itself: "
+        "see usdies.blender."),
 }
 """Every target usdies can author for, by name."""
 
@@ -228,16 +244,51 @@ def _vertical_nodes(v: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([v, extra]))
 
 
+_MAX_VALUES = 400_000
+"""The largest table an evenly resampled renderer file gets (about 4 MB of text)."""
+
+
+_COARSEST = 1.0
+"""The largest step of an evenly resampled file, degrees: fine enough that a cubic reader
+through the samples follows usdies' bilinear interpolant of a coarse file."""
+
+
+def _even(nodes: np.ndarray, lo: float, hi: float, finest: float) -> np.ndarray:
+    """Evenly spaced angles from `lo` to `hi` at the largest step that divides the span and is
+    at most the finest step of `nodes` and :data:`_COARSEST` (but at least `finest`)."""
+    steps = np.diff(nodes)
+    step = max(min(float(steps.min()) if steps.size else hi - lo, _COARSEST), finest)
+    n = max(math.ceil((hi - lo) / step - 1e-9), 1)
+    out: np.ndarray = np.linspace(lo, hi, n + 1)
+    return out
+
+
+def _even_grids(v: np.ndarray, c_nodes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Even vertical (over the measured range) and horizontal (0..360) grids fine enough for
+    the profile's own steps, within :data:`_MAX_VALUES` values."""
+    finest_v, finest_c = 0.05, 0.25
+    while True:
+        gv = _even(v, float(v[0]), float(v[-1]), finest_v) if v.size > 1 else v
+        gc = _even(c_nodes, 0.0, 360.0, finest_c)
+        if gv.size * gc.size <= _MAX_VALUES:
+            return gv, gc
+        finest_v, finest_c = finest_v * 1.5, finest_c * 1.5
+
+
 def renderer_profile(profile: PhotometricProfile, target: Target,
                      tilt: float = 0.0) -> PhotometricProfile:
     """The profile written for `target`'s renderers to read: type C (types A and B resampled
     by :func:`usdies.photometry.as_type_c`), the TILT factor at `tilt` degrees and every
-    multiplier folded into the candela, no TILT data, vertical angles 0..180 and the full
-    0-360 set of C planes, turned or mirrored by the target's azimuth rule so that the
-    renderer puts each of usdies' directions where usdies' frame says.
+    multiplier folded into the candela, no TILT data, and the full 0-360 set of C planes,
+    turned or mirrored by the target's azimuth rule so that the renderer puts each of usdies'
+    directions where usdies' frame says.
 
-    Between its angles the file's bilinear interpolant equals usdies' (every node is a node
-    or a point on a linear piece of the original's), so its flux is the profile's.
+    For bilinear readers the vertical angles run 0..180 with zeros written outside the
+    measured range, and between its angles the file's bilinear interpolant equals usdies'
+    (every node is a node or a point on a linear piece of the original's), so its flux is the
+    profile's. For readers that assume even steps (``uniform_grid``) the file holds usdies'
+    interpolant sampled on an even grid over the measured range, at the profile's finest
+    step or 1 degree, whichever is finer (within 400,000 values).
     """
     p = as_type_c(profile) if profile.photometric_type is not PhotometricType.C else profile
     c_nodes = _unfolded_c(p)
@@ -245,7 +296,12 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
     file_c = np.unique(np.concatenate([file_c[file_c < 360.0 - 1e-9], [360.0]]))
     if file_c[0] > 1e-9:
         file_c = np.concatenate([[0.0], file_c])
-    gamma = _vertical_nodes(np.asarray(p.vertical_angles, dtype=np.float64))
+    v = np.asarray(p.vertical_angles, dtype=np.float64)
+    if target.uniform_grid:
+        # an even grid over the measured range only: outside it such readers emit nothing
+        gamma, file_c = _even_grids(v, file_c)
+    else:
+        gamma = _vertical_nodes(v)
     table = intensity_at(p, target.usdies_c(file_c)[:, None], gamma[None, :])
     table *= tilt_factor(profile, tilt)
     measured = (gamma >= p.vertical_angles[0]) & (gamma <= p.vertical_angles[-1])
