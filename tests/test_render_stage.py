@@ -121,3 +121,14 @@ def test_render_as_a_target_shows_what_its_renderers_show(tmp_path: Path, target
     other = "cycles" if target == "usdlux" else "usdlux"
     wrong = compare(render_stage(out, width=64, height=64, as_target=other), ref)
     assert wrong.rms_relative > 0.1
+
+
+def test_a_package_renders_from_the_textures_inside_it(tmp_path: Path) -> None:
+    shutil.copyfile(ROOT / "stages" / "profiles" / "street_type2.ies", tmp_path / "s.ies")
+    floor_stage(tmp_path / "floor.usda", tmp_path / "s.ies")
+    process_stage(str(tmp_path / "floor.usda"), str(tmp_path / "out"))
+    assert main(["package", str(tmp_path / "out" / "floor.usda"), "-o",
+                 str(tmp_path / "floor.usdz")]) == 0
+    inside = render_stage(str(tmp_path / "floor.usdz"), width=48, height=48)
+    loose = render_stage(str(tmp_path / "out" / "floor.usda"), width=48, height=48)
+    assert inside.hit.any() and np.array_equal(inside.luminance, loose.luminance)

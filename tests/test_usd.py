@@ -358,17 +358,40 @@ def test_batch_in_parallel_with_a_json_report(scene: Path, tmp_path: Path) -> No
     assert main(["process", str(missing), "-o", str(out), "-q"]) == 1
 
 
-def test_package_holds_profiles_and_textures(scene: Path, tmp_path: Path) -> None:
+def test_package_carries_the_baked_results_and_passes_usds_validators(
+        scene: Path, tmp_path: Path) -> None:
     process_stage(str(scene), str(tmp_path / "out"))
     pkg = tmp_path / "dist" / "scene.usdz"
     assert main(["package", str(tmp_path / "out" / "scene.usda"), "-o", str(pkg)]) == 0
     with zipfile.ZipFile(pkg) as z:
         names = z.namelist()
-    assert any(n.endswith(".ies") for n in names) and any(n.endswith(".png") for n in names)
+    assert any(n.endswith(".png") for n in names)
+    assert not any(n.lower().endswith((".ies", ".ldt")) for n in names)
     stage = Usd.Stage.Open(str(pkg))
     b = S.baked(stage.GetPrimAtPath("/World/Street"))
-    assert b.texture and ".usdz[" in b.texture
-    assert validate_stage(stage, builtin=False) == []
+    assert b.texture and ".usdz[" in b.texture and b.intensity == pytest.approx(
+        S.baked(Usd.Stage.Open(str(tmp_path / "out" / "scene.usda"))
+                .GetPrimAtPath("/World/Street")).intensity)
+    assert validate_stage(stage, builtin=True) == []          # USD's validators included
+    assert main(["validate", str(pkg)]) == 0
+
+
+def test_package_with_profiles_is_the_one_documented_exception(scene: Path, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]
+                                                              ) -> None:
+    process_stage(str(scene), str(tmp_path / "out"))
+    pkg = tmp_path / "dist" / "scene.usdz"
+    assert main(["package", str(tmp_path / "out" / "scene.usda"), "-o", str(pkg),
+                 "--with-profiles"]) == 0
+    with zipfile.ZipFile(pkg) as z:
+        names = z.namelist()
+    assert any(n.endswith(".ies") for n in names) and any(n.endswith(".png") for n in names)
+    assert validate_stage(Usd.Stage.Open(str(pkg)), builtin=False) == []
+    capsys.readouterr()
+    assert main(["validate", str(pkg)]) == 0
+    text = capsys.readouterr().out
+    assert "Documented exception" in text and "FileExtensionValidator" in text
+    assert "0 error(s)" in text
 
 
 def test_registration_that_comes_too_late_is_a_clear_error(tmp_path: Path) -> None:

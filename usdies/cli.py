@@ -189,7 +189,9 @@ def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                                                                if x.GetLayer() else "-")
                 for x in e.GetSites()) or "-"
             kind = str(e.GetType()).rsplit(".", 1)[-1]
-            if e.GetType() == UsdValidation.ValidationErrorType.Error:
+            if _profile_in_package(e):
+                kind = "Documented exception"    # the profiles of `usdies package --with-profiles`
+            elif e.GetType() == UsdValidation.ValidationErrorType.Error:
                 n_err += 1
             print(f"{path}: {kind}: {sites}: {e.GetIdentifier()}: {e.GetMessage()}", file=out)
         if n_err:
@@ -198,11 +200,22 @@ def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return status
 
 
+def _profile_in_package(error: Any) -> bool:
+    """USD's file-extension finding on a photometric profile inside a usdz: the one documented
+    exception (``usdies package --with-profiles`` carries them on purpose; USD knows no .ies
+    or .ldt)."""
+    from .usd.package import PROFILE_SUFFIXES
+
+    text = str(error.GetMessage()).lower()
+    return ("fileextensionvalidator" in str(error.GetIdentifier()).lower()
+            and any(f"'{s.lstrip('.')}'" in text for s in PROFILE_SUFFIXES))
+
+
 def _cmd_package(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from .usd.package import package
 
     try:
-        package(args.stage, args.output)
+        package(args.stage, args.output, profiles=args.with_profiles)
     except Exception as exc:
         print(f"error: {exc}", file=err)
         return 1
@@ -312,9 +325,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("stages", nargs="+", metavar="STAGE")
     p.add_argument("--usdies-only", action="store_true", help="skip USD's own validators")
     p.set_defaults(run=_cmd_validate)
-    p = sub.add_parser("package", help="package a stage with its profiles and textures (.usdz)")
+    p = sub.add_parser("package", help="package a processed stage and its baked textures (.usdz)")
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.usdz")
+    p.add_argument("--with-profiles", action="store_true",
+                   help="also carry the profiles and renderer-facing IES files (USD's "
+                        "file-extension validator then reports them: a documented exception)")
     p.set_defaults(run=_cmd_package)
     p = sub.add_parser("render", help="render a profile's diagrams or a processed stage")
     rsub = p.add_subparsers(dest="what", required=True)

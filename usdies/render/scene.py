@@ -7,6 +7,7 @@ baked results.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -83,13 +84,33 @@ def processed_lights(stage: Any) -> list[tuple[Any, Any, FloatArray, FloatArray]
 
 
 def read_texture(path: str) -> FloatArray:
+    """A baked texture's first channel as floats (0..1), (H, W). A texture inside a .usdz
+    package (``pkg.usdz[textures/x.png]``) is read through Ar into a temporary file first,
+    since OpenImageIO opens files, not package members."""
     import OpenImageIO as oiio
 
-    buf = oiio.ImageBuf(path)
+    from ..usd.assets import read_asset, split_package
+
+    inner = split_package(path)[1]
+    if inner is None:
+        return _pixels(oiio.ImageBuf(path), path)
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="usdies-texture-") as folder:
+        local = os.path.join(folder, "texture" + os.path.splitext(inner)[1])
+        with open(local, "wb") as f:
+            f.write(read_asset(path))
+        return _pixels(oiio.ImageBuf(local), path)
+
+
+def _pixels(buf: Any, path: str) -> FloatArray:
+    import OpenImageIO as oiio
+
     if buf.has_error:
         raise UsdiesError(f"{path}: cannot read the baked texture: {buf.geterror()}")
     px = buf.get_pixels(oiio.FLOAT)
-    return np.asarray(px, dtype=np.float64)[:, :, 0]
+    out: FloatArray = np.asarray(px, dtype=np.float64)[:, :, 0].copy()
+    return out
 
 
 def stage_camera(stage: Any, tris: FloatArray) -> tuple[FloatArray, float, float]:

@@ -20,6 +20,7 @@ from .._atomic import publish, temporary_beside
 from .._version import __version__
 from .assets import relative_asset
 from .controls import SHAPING_NEUTRAL
+from .interop import TARGETS
 from .results import LightResult
 from .schema import BAKED
 
@@ -42,8 +43,11 @@ def _items(result: LightResult) -> tuple[list[tuple[str, Any, Any]], Any]:
                           Sdf.AssetPath(v) if key == "texture" else v))
     items.append(("inputs:shaping:ies:file", vt.Asset, Sdf.AssetPath(result.ies_file)))
     items.append(("inputs:shaping:ies:normalize", vt.Bool, False))
-    # the profile is the distribution: no cone, focus or angle scale on top of it
-    items.extend((name, vt.Float, value) for name, value in SHAPING_NEUTRAL.items())
+    # the profile is the distribution: no cone, focus or angle scale on top of it (a target
+    # whose importer turns any authored cone into a spot light gets the cone blocked)
+    block = TARGETS[result.target].block_cone
+    items.extend((name, vt.Float, Sdf.ValueBlock() if block and ":cone:" in name else value)
+                 for name, value in SHAPING_NEUTRAL.items())
     if result.usdlux_intensity is not None:
         items.append(("inputs:normalize", vt.Bool, True))
         items.append(("inputs:intensity", vt.Float, result.usdlux_intensity))

@@ -1,30 +1,90 @@
-"""Package a stage with everything it depends on (profiles, textures, layers) into a .usdz."""
+"""Package a processed stage into a .usdz: what its consumers need, in a form USD accepts.
+
+A usdz is read by real-time engines, AR viewers and DCC previews, which evaluate the baked
+results (``photometric:baked:texture`` x ``photometric:baked:intensity``); renderers that read
+IES files cannot open one inside a package anyway (OpenUSD's hdEmbree opens the file path
+directly). And USD's own file-extension validator refuses ``.ies`` and ``.ldt`` files inside a
+package. So by default (``profiles=False``) the package carries the layers and the baked
+textures, and the profile asset paths (``photometric:file``, ``inputs:shaping:ies:file``) are
+left empty in it; its root layer records ``usdies:package = "baked"`` in its customLayerData,
+and usdies' validators then check the baked results without asking for the profiles.
+
+With ``profiles=True`` the package is what UsdUtils.CreateNewUsdzPackage makes of the stage:
+it also carries the profiles and the renderer-facing files, usdies can re-process it, and
+``usdies validate`` reports USD's file-extension findings on them as the one documented
+exception.
+"""
 
 from __future__ import annotations
 
 import os
+import tempfile
+from typing import Any
 
 from .._atomic import publish, temporary_beside
 from ..errors import UsdiesError
+from ..formats import FORMATS
 from .schema import ensure_registered
 
-__all__ = ["package"]
+__all__ = ["PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package", "package"]
+
+PACKAGE_KEY = "usdies:package"
+"""customLayerData key of a baked package's root layer (value ``"baked"``)."""
+PROFILE_SUFFIXES = tuple(sorted({s for f in FORMATS.values() for s in f.suffixes}))
+"""File endings of photometric profiles (those USD's file-extension validator refuses)."""
 
 
-def package(stage_path: str, output: str) -> None:
-    """Write `output` (.usdz) holding `stage_path` and all its dependencies, atomically.
+def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
+    """Write `output` (.usdz) holding `stage_path` and what it depends on, atomically.
 
-    Uses UsdUtils.CreateNewUsdzPackage, which follows every asset path (sublayers, references,
-    photometric:file, photometric:baked:texture, inputs:shaping:ies:file) and rewrites them to
-    package-relative paths.
+    The stage's layers are localised (UsdUtils.LocalizeAsset: every asset path followed and
+    rewritten package-relative) into a temporary folder, the root layer is marked with
+    :data:`PACKAGE_KEY`, and the folder is zipped by UsdUtils.CreateNewUsdzPackage. Without
+    `profiles`, photometric profiles (IES, EULUMDAT) are left out and their asset paths empty;
+    with it the stage is packaged whole by UsdUtils.CreateNewUsdzPackage.
+
+    Raises:
+        UsdiesError: `output` is not a .usdz path, or the stage cannot be localised or zipped.
     """
     from pxr import Sdf, UsdUtils
 
     ensure_registered()
     if not output.lower().endswith(".usdz"):
         raise UsdiesError(f"{output}: the package must be a .usdz file")
+    source = os.path.abspath(stage_path)
+    if not os.path.isfile(source):
+        raise UsdiesError(f"{stage_path}: no such stage")
+
+    def keep(_layer: Any, info: Any) -> Any:
+        if not profiles and str(info.assetPath).lower().endswith(PROFILE_SUFFIXES):
+            return UsdUtils.DependencyInfo()          # left out: the path is emptied
+        return info
+
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
-    with temporary_beside(output, ".usdz") as tmp:
-        if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(os.path.abspath(stage_path)), tmp):
-            raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
-        publish(tmp, output)
+    if profiles:   # everything, as UsdUtils packages it
+        with temporary_beside(output, ".usdz") as tmp:
+            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(source), tmp):
+                raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
+            publish(tmp, output)
+        return
+    with tempfile.TemporaryDirectory(prefix="usdies-package-") as folder:
+        if not UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False, keep):
+            raise UsdiesError(f"{stage_path}: cannot gather the stage's dependencies")
+        root_path = os.path.join(folder, os.path.basename(source))
+        root = Sdf.Layer.FindOrOpen(root_path)
+        if root is None:
+            raise UsdiesError(f"{stage_path}: the localised root layer is missing")
+        data = dict(root.customLayerData)
+        data[PACKAGE_KEY] = "baked"
+        root.customLayerData = data
+        if not root.Save():
+            raise UsdiesError(f"{stage_path}: cannot write the localised root layer")
+        with temporary_beside(output, ".usdz") as tmp:
+            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(root_path), tmp):
+                raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
+            publish(tmp, output)
+
+
+def is_baked_package(stage: Any) -> bool:
+    """True for a stage opened from a package that carries the baked results only."""
+    return bool(stage.GetRootLayer().customLayerData.get(PACKAGE_KEY) == "baked")

@@ -37,10 +37,20 @@ def _photometric(prim: Any) -> bool:
     return bool(prim.HasAPI(F.API_NAME))
 
 
+def _baked_package(prim: Any) -> bool:
+    """A light in a package that carries the baked results only (``usdies package``'s
+    default): its profile was left out on purpose, so only the baked results are checked."""
+    from .package import is_baked_package
+
+    return is_baked_package(prim.GetStage())
+
+
 def _profile_resolves(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim):
         return []
     s = read_light(prim)
+    if s.file is None and _baked_package(prim):
+        return []
     if s.file is None:
         return [_error("MissingProfile", prim, f"{prim.GetPath()}: {F.FILE} is not authored",
                        F.FILE)]
@@ -96,7 +106,7 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
         return [_error("BakedResultsMissing", prim,
                        f"{prim.GetPath()}: not processed: {', '.join(missing)} missing "
                        "(run usdies process)")]
-    if s.resolved is None:
+    if s.resolved is None or _baked_package(prim):
         return []
     try:
         data = read_asset(s.resolved)
