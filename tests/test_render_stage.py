@@ -132,3 +132,21 @@ def test_a_package_renders_from_the_textures_inside_it(tmp_path: Path) -> None:
     inside = render_stage(str(tmp_path / "floor.usdz"), width=48, height=48)
     loose = render_stage(str(tmp_path / "out" / "floor.usda"), width=48, height=48)
     assert inside.hit.any() and np.array_equal(inside.luminance, loose.luminance)
+
+
+@pytest.mark.parametrize("target", ["usdlux", "cycles"])
+def test_the_example_stages_processed_for_each_target_validate_clean(tmp_path: Path,
+                                                                      target: str) -> None:
+    from pxr import Usd as _Usd
+
+    from usdies.usd.validators import validate_stage
+
+    for name in ("gallery", "street", "office"):
+        r = process_stage(str(ROOT / "stages" / f"{name}.usda"), str(tmp_path), target=target)
+        assert r.ok and not any(lr.warnings for lr in r.lights)
+        out = str(tmp_path / f"{name}.usda")
+        assert validate_stage(_Usd.Stage.Open(out), builtin=True) == []
+        # what the target's renderers show agrees with the full-profile reference
+        ref = render_stage(out, width=96, height=54, reference=True)
+        shown = compare(render_stage(out, width=96, height=54, as_target=target), ref)
+        assert shown.rms_relative < (1e-9 if target == "usdlux" else 0.005)
