@@ -256,11 +256,12 @@ def _cmd_render_stage(args: argparse.Namespace, out: TextIO, err: TextIO) -> int
     ext = ext or ".png"
     try:
         main_render = render_stage(args.stage, width=w, height=h, reference=args.reference,
-                                   as_target=args.as_target)
+                                   as_target=args.as_target, time=args.time)
         ref = None
         if args.compare:
             ref = main_render if args.reference else render_stage(args.stage, width=w, height=h,
-                                                                  reference=True)
+                                                                  reference=True,
+                                                                  time=args.time)
         white_src = ref if ref is not None else main_render
         lit = white_src.luminance[white_src.hit]
         white = float(np.percentile(lit, 99)) if lit.size else 1.0
@@ -342,6 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
     rs.add_argument("stage", metavar="STAGE", help="a stage written by usdies process")
     rs.add_argument("-o", "--output", required=True, metavar="OUT.png")
     rs.add_argument("--size", type=_size, default=(480, 270), metavar="WxH")
+    rs.add_argument("--time", type=float, default=None, metavar="T",
+                    help="the stage time code to render at (default: the default time)")
     rs.add_argument("--as", dest="as_target", choices=tuple(TARGETS), default=None,
                     help="render what that target's renderers show from the UsdLux inputs "
                          "(the IES file they read, inputs:intensity) instead of the baked "

@@ -16,31 +16,38 @@ from ..errors import UsdiesError
 from ..profile import FloatArray
 from ..usd.schema import BAKED_LAYOUTS
 
-__all__ = ["processed_lights", "read_texture", "stage_camera", "stage_meshes"]
+__all__ = ["processed_lights", "read_texture", "stage_camera", "stage_meshes", "time_code"]
 
 
-def stage_meshes(stage: Any) -> tuple[FloatArray, FloatArray]:
+def time_code(time: float | None) -> Any:
+    """A Usd.TimeCode for a stage time (None: the default time)."""
+    from pxr import Usd
+
+    return Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
+
+
+def stage_meshes(stage: Any, time: float | None = None) -> tuple[FloatArray, FloatArray]:
     """World-space triangles (T, 3, 3), their albedo (T, 3)."""
     from pxr import Usd, UsdGeom
 
     tris: list[FloatArray] = []
     cols: list[FloatArray] = []
-    time = Usd.TimeCode.Default()
+    code = time_code(time)
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
         if not prim.IsA(UsdGeom.Mesh):
             continue
         mesh = UsdGeom.Mesh(prim)
-        if UsdGeom.Imageable(prim).ComputeVisibility(time) == UsdGeom.Tokens.invisible:
+        if UsdGeom.Imageable(prim).ComputeVisibility(code) == UsdGeom.Tokens.invisible:
             continue
-        pts = np.array(mesh.GetPointsAttr().Get(time) or [], dtype=np.float64)
-        counts = list(mesh.GetFaceVertexCountsAttr().Get(time) or [])
-        idx = list(mesh.GetFaceVertexIndicesAttr().Get(time) or [])
+        pts = np.array(mesh.GetPointsAttr().Get(code) or [], dtype=np.float64)
+        counts = list(mesh.GetFaceVertexCountsAttr().Get(code) or [])
+        idx = list(mesh.GetFaceVertexIndicesAttr().Get(code) or [])
         if pts.size == 0 or not counts:
             continue
-        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time),
+        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(code),
                      dtype=np.float64)
         world = pts @ m[:3, :3] + m[3, :3]
-        colour = mesh.GetDisplayColorAttr().Get(time)
+        colour = mesh.GetDisplayColorAttr().Get(code)
         albedo = np.array(colour[0] if colour else (0.5, 0.5, 0.5), dtype=np.float64)
         k = 0
         for n in counts:
@@ -54,7 +61,8 @@ def stage_meshes(stage: Any) -> tuple[FloatArray, FloatArray]:
     return np.stack(tris), np.stack(cols)
 
 
-def processed_lights(stage: Any) -> list[tuple[Any, Any, FloatArray, FloatArray]]:
+def processed_lights(stage: Any, time: float | None = None
+                     ) -> list[tuple[Any, Any, FloatArray, FloatArray]]:
     """Every photometric light of a processed stage: (prim, its BakedResults, world position,
     world-to-light rotation (world row vector @ it = the light's frame)). A light without
     baked results is an error (run usdies process first)."""
@@ -62,18 +70,18 @@ def processed_lights(stage: Any) -> list[tuple[Any, Any, FloatArray, FloatArray]
 
     from ..usd import schema as S
 
-    time = Usd.TimeCode.Default()
+    code = time_code(time)
     out = []
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
         if not prim.HasAPI(S.API_NAME):
             continue
-        b = S.baked(prim)
+        b = S.baked(prim, time)
         if b.intensity is None or b.texture is None or b.layout is None:
             raise UsdiesError(f"{prim.GetPath()}: not processed (no baked results); run "
                               "usdies process first")
         if b.layout not in BAKED_LAYOUTS:
             raise UsdiesError(f"{prim.GetPath()}: unknown baked layout {b.layout!r}")
-        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(time),
+        m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(code),
                      dtype=np.float64)
         rot = m[:3, :3]
         axes = rot / np.linalg.norm(rot, axis=1, keepdims=True)   # rows: local X, Y, Z in world
@@ -113,16 +121,17 @@ def _pixels(buf: Any, path: str) -> FloatArray:
     return out
 
 
-def stage_camera(stage: Any, tris: FloatArray) -> tuple[FloatArray, float, float]:
+def stage_camera(stage: Any, tris: FloatArray,
+                 time: float | None = None) -> tuple[FloatArray, float, float]:
     """The view both renderers use: camera-to-world matrix (4x4, row vectors as USD writes
     them), focal length and horizontal aperture (same units as each other). The stage's first
     UsdGeom camera, else a 35 mm lens on a 36 mm aperture framing the whole scene from +Z at a
     distance of its diagonal (`tris`: the world-space triangles, (T, 3, 3))."""
-    from pxr import Usd, UsdGeom
+    from pxr import UsdGeom
 
     cam_prim = next((p for p in stage.Traverse() if p.IsA(UsdGeom.Camera)), None)
     if cam_prim is not None:
-        cam = UsdGeom.Camera(cam_prim).GetCamera(Usd.TimeCode.Default())
+        cam = UsdGeom.Camera(cam_prim).GetCamera(time_code(time))
         return (np.array(cam.transform, dtype=np.float64), float(cam.focalLength),
                 float(cam.horizontalAperture))
     lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)

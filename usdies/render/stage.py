@@ -85,37 +85,39 @@ class _Consumer:
         return out
 
 
-def _consumer(prim: Any, target_name: str) -> _Consumer:
+def _consumer(prim: Any, target_name: str, time: float | None = None) -> _Consumer:
     """How `target_name`'s renderers would emit a processed light (see
     :mod:`usdies.usd.interop`); a light they would not light up is an error."""
     from ..usd.assets import parse_profile, read_asset
     from ..usd.controls import read_light
     from ..usd.interop import TARGETS, luminance
+    from .scene import time_code as code_of
 
     target = TARGETS[target_name]
-    s = read_light(prim)
+    s = read_light(prim, time)
     rule = target.emission.get(s.prim_type)
     ies = prim.GetAttribute("inputs:shaping:ies:file")
-    asset = ies.Get() if ies else None
+    asset = ies.Get(code_of(time)) if ies else None
     if rule is None or asset is None or not asset.resolvedPath:
         raise UsdiesError(f"{prim.GetPath()}: a {s.prim_type} light with "
                           f"{'no IES file' if rule is not None else 'no emission rule'} for "
                           f"target {target_name}: it cannot be rendered as that renderer")
     intensity = prim.GetAttribute("inputs:intensity")
-    value = float(intensity.Get()) if intensity and intensity.HasAuthoredValue() else 1.0
+    value = float(intensity.Get(code_of(time))) if intensity and intensity.HasAuthoredValue() \
+        else 1.0
     normalize = prim.GetAttribute("inputs:normalize")
     if not (normalize and normalize.Get()):
         raise UsdiesError(f"{prim.GetPath()}: inputs:normalize is off; render it --as a target "
                           "after usdies process (which turns it on)")
-    scale = rule.factor * value * 2.0 ** s.exposure * luminance(s.color, s.color_space)
+    scale = rule.factor * value * 2.0 ** s.exposure * luminance(s.emitted_color(), s.color_space)
     return _Consumer(parse_profile(read_asset(asset.resolvedPath), asset.resolvedPath), target,
                      scale, rule.cosine)
 
 
-def camera_rays(stage: Any, width: int, height: int,
-                tris: FloatArray) -> tuple[FloatArray, FloatArray]:
+def camera_rays(stage: Any, width: int, height: int, tris: FloatArray,
+                time: float | None = None) -> tuple[FloatArray, FloatArray]:
     """Ray origins (3,) and unit directions (H, W, 3) through pixel centres."""
-    m, focal, h_ap = stage_camera(stage, tris)
+    m, focal, h_ap = stage_camera(stage, tris, time)
     v_ap = h_ap * height / width
     xs = ((np.arange(width) + 0.5) / width - 0.5) * h_ap / focal
     ys = (0.5 - (np.arange(height) + 0.5) / height) * v_ap / focal
@@ -148,15 +150,16 @@ def intersect(origin: FloatArray, dirs: FloatArray,
     return best, which
 
 
-def _lights(stage: Any, as_target: str | None = None) -> list[_Light]:
+def _lights(stage: Any, as_target: str | None = None,
+            time: float | None = None) -> list[_Light]:
     from ..photometry import tilt_factor
     from ..usd.assets import parse_profile, read_asset
     from ..usd.controls import read_light
 
     out = []
-    for prim, b, position, to_local in processed_lights(stage):
+    for prim, b, position, to_local in processed_lights(stage, time):
         tex = read_texture(b.texture)
-        s = read_light(prim)
+        s = read_light(prim, time)
         profile = None
         scale = 0.0
         if s.resolved is not None:
@@ -164,19 +167,21 @@ def _lights(stage: Any, as_target: str | None = None) -> list[_Light]:
             scale = float(b.multiplier or 0.0) * tilt_factor(profile, s.tilt)
         out.append(_Light(position, to_local, float(b.intensity), b.layout,
                           tex[0] if b.layout == "1d" else tex, profile, scale,
-                          _consumer(prim, as_target) if as_target else None))
+                          _consumer(prim, as_target, time) if as_target else None))
     return out
 
 
 def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
-                 reference: bool = False, as_target: str | None = None) -> Render:
+                 reference: bool = False, as_target: str | None = None,
+                 time: float | None = None) -> Render:
     """Render a processed stage (the output of ``usdies process``) from its camera.
 
     By default from the baked results (texture x photometric:baked:intensity), as a real-time
     engine would; with `reference` from the full profiles; with `as_target` (``usdlux``,
     ``cycles``) as that target's renderers would from the UsdLux inputs alone (the IES file of
     inputs:shaping:ies:file, its raw candela, inputs:intensity, exposure and colour, the
-    target's azimuth and light-type rules: see :mod:`usdies.usd.interop`).
+    target's azimuth and light-type rules: see :mod:`usdies.usd.interop`). `time` is the stage
+    time code to render at (None: the default time).
     """
     from pxr import Usd
 
@@ -187,14 +192,14 @@ def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
     stage = Usd.Stage.Open(stage_path)
     if stage is None:
         raise UsdiesError(f"{stage_path}: cannot open the stage")
-    tris, albedo = stage_meshes(stage)
+    tris, albedo = stage_meshes(stage, time)
     if as_target is not None:
         from ..usd.interop import TARGETS
 
         if as_target not in TARGETS:
             raise UsdiesError(f"unknown target {as_target!r}; known: {', '.join(TARGETS)}")
-    lights = _lights(stage, as_target)
-    origin, dirs = camera_rays(stage, width, height, tris)
+    lights = _lights(stage, as_target, time)
+    origin, dirs = camera_rays(stage, width, height, tris, time)
     flat = dirs.reshape(-1, 3)
     t, which = intersect(origin, flat, tris)
     hit = which >= 0

@@ -21,47 +21,63 @@ from .._version import __version__
 from .assets import relative_asset
 from .controls import SHAPING_NEUTRAL
 from .interop import TARGETS
-from .results import LightResult
+from .results import LightResult, Timeline
 from .schema import BAKED
 
 __all__ = ["export_if_changed", "override_layer", "root_layer"]
 
+HASH = BAKED["inputs_hash"]
 _TYPES = {"texture": "Asset", "layout": "Token", "inputs_hash": "String", "target": "Token"}
 """Sdf value type of each baked result (Float for the rest)."""
 
 
-def _items(result: LightResult) -> tuple[list[tuple[str, Any, Any]], Any]:
-    """The attributes to author on a light, as (name, Sdf type, value), and its apiSchemas."""
+def _items(result: LightResult) -> list[tuple[str, str, Any]]:
+    """The attributes to author on a light, as (name, Sdf type name, value)."""
     from pxr import Sdf
 
-    vt = Sdf.ValueTypeNames
-    items: list[tuple[str, Any, Any]] = []
+    items: list[tuple[str, str, Any]] = []
     for key, name in BAKED.items():
         v = getattr(result, key)
         if v is not None:
-            items.append((name, getattr(vt, _TYPES.get(key, "Float")),
+            items.append((name, _TYPES.get(key, "Float"),
                           Sdf.AssetPath(v) if key == "texture" else v))
-    items.append(("inputs:shaping:ies:file", vt.Asset, Sdf.AssetPath(result.ies_file)))
-    items.append(("inputs:shaping:ies:normalize", vt.Bool, False))
+    items.append(("inputs:shaping:ies:file", "Asset", Sdf.AssetPath(result.ies_file)))
+    items.append(("inputs:shaping:ies:normalize", "Bool", False))
     # the profile is the distribution: no cone, focus or angle scale on top of it (a target
     # whose importer turns any authored cone into a spot light gets the cone blocked)
     block = TARGETS[result.target].block_cone
-    items.extend((name, vt.Float, Sdf.ValueBlock() if block and ":cone:" in name else value)
+    items.extend((name, "Float", Sdf.ValueBlock() if block and ":cone:" in name else value)
                  for name, value in SHAPING_NEUTRAL.items())
     if result.usdlux_intensity is not None:
-        items.append(("inputs:normalize", vt.Bool, True))
-        items.append(("inputs:intensity", vt.Float, result.usdlux_intensity))
-    return items, Sdf.TokenListOp.Create(prependedItems=["ShapingAPI"])
+        items.append(("inputs:normalize", "Bool", True))
+        items.append(("inputs:intensity", "Float", result.usdlux_intensity))
+    return items
 
 
-def _author(layer: Any, path: str, result: LightResult) -> None:
+def _same(a: Any, b: Any) -> bool:
+    return type(a) is type(b) and (a == b or (a != a and b != b))
+
+
+def _author(layer: Any, path: str, timeline: Timeline) -> None:
+    """Author a light's results: defaults, and time samples for the outputs that vary over
+    the authored times (floats then interpolate linearly between them as USD does; tokens,
+    strings and assets are held)."""
     from pxr import Sdf
 
-    items, api = _items(result)
     spec = Sdf.CreatePrimInLayer(layer, path)
-    spec.SetInfo("apiSchemas", api)
-    for name, type_name, value in items:
-        Sdf.AttributeSpec(spec, name, type_name).default = value
+    spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["ShapingAPI"]))
+    default = _items(timeline.default)
+    per_time = [(t, dict((n, v) for n, _ty, v in _items(r))) for t, r in timeline.samples]
+    vt = Sdf.ValueTypeNames
+    for name, type_name, value in default:
+        attr = Sdf.AttributeSpec(spec, name, getattr(vt, type_name))
+        attr.default = value
+        values = [(t, vals.get(name)) for t, vals in per_time]
+        # the inputs hash is sampled at every authored time (validate checks each one)
+        if values and (name == HASH or not all(_same(v, value) for _t, v in values)):
+            for t, v in values:
+                if v is not None:
+                    layer.SetTimeSample(attr.path, t, v)
 
 
 def _instances_holding(prims: Sequence[Any]) -> set[str]:
@@ -77,9 +93,9 @@ def _instances_holding(prims: Sequence[Any]) -> set[str]:
     return out
 
 
-def override_layer(lights: Sequence[tuple[Any, str, LightResult]], source_name: str) -> Any:
-    """An anonymous layer with every light's results: `lights` are (prim, prim path, result);
-    lights sharing one result object share one template spec."""
+def override_layer(lights: Sequence[tuple[Any, str, Timeline]], source_name: str) -> Any:
+    """An anonymous layer with every light's results: `lights` are (prim, prim path,
+    timeline); lights sharing one timeline object share one template spec."""
     from pxr import Sdf
 
     layer = Sdf.Layer.CreateAnonymous(".usda")

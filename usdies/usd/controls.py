@@ -16,8 +16,13 @@ from .._version import __version__
 from ..errors import UsdiesError
 from . import schema as F
 
-__all__ = ["SHAPING_NEUTRAL", "LightError", "LightSettings", "check_controls", "inputs_hash",
-           "read_light"]
+__all__ = ["CONTROL_ATTRIBUTES", "SHAPING_NEUTRAL", "LightError", "LightSettings",
+           "check_controls", "control_times", "inputs_hash", "read_light"]
+
+CONTROL_ATTRIBUTES = (F.FILE, F.MODE, F.DESIRED_FLUX, F.MULTIPLIER, F.TILT, "inputs:exposure",
+                      "inputs:color", "inputs:enableColorTemperature", "inputs:colorTemperature")
+"""The attributes a light's results depend on that a DCC may animate: each is read at every
+time it is authored at (the bake settings are read at the default time)."""
 
 SHAPING_NEUTRAL = {
     "inputs:shaping:cone:angle": 180.0,
@@ -65,6 +70,18 @@ class LightSettings(NamedTuple):
     """UsdLux shaping inputs authored with a value that would reshape the light on top of the
     profile (cone angle below 180 degrees, softness, focus, IES angle scale), as (name,
     value): the profile is the distribution, so the processor neutralises them."""
+    color_temperature: float | None = None
+    """inputs:colorTemperature, kelvin, when inputs:enableColorTemperature is on, else None."""
+
+    def emitted_color(self) -> tuple[float, float, float]:
+        """inputs:color times the blackbody colour of the colour temperature (UsdLux's own,
+        normalised to luminance 1), linear RGB: what the light's luminance is made of."""
+        if self.color_temperature is None:
+            return self.color
+        from pxr import UsdLux
+
+        b = UsdLux.BlackbodyTemperatureAsRgb(self.color_temperature)
+        return (self.color[0] * b[0], self.color[1] * b[1], self.color[2] * b[2])
 
 
 class LightError(UsdiesError):
@@ -91,14 +108,32 @@ class LightError(UsdiesError):
         return f"{where}: {self.reason}"
 
 
-def read_light(prim: Any) -> LightSettings:
-    """Read a photometric light's controls (composed values at the default time; the schema's
-    fallbacks where nothing is authored)."""
+def control_times(prim: Any) -> tuple[float, ...]:
+    """The stage times (layer offsets, scales and value clips applied, as USD composes them)
+    at which any of the light's :data:`CONTROL_ATTRIBUTES` is authored; empty when none is
+    animated."""
+    times: set[float] = set()
+    for name in CONTROL_ATTRIBUTES:
+        attr = prim.GetAttribute(name)
+        if attr:
+            times.update(attr.GetTimeSamples())
+    return tuple(sorted(times))
+
+
+def read_light(prim: Any, time: float | None = None) -> LightSettings:
+    """Read a photometric light's controls: composed values at `time` (a stage time code; None:
+    the default time), the schema's fallbacks where nothing is authored. The bake settings
+    (layout, tolerance) are read at the default time: one bake serves every frame."""
     import contextlib
 
     from pxr import Usd, UsdLux
 
+    code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
     values = {a.GetName(): a.Get() for a in prim.GetAuthoredAttributes()}
+    for name in CONTROL_ATTRIBUTES:   # also where only a value clip authors them
+        attr = prim.GetAttribute(name)
+        if attr and (name in values or attr.GetNumTimeSamples()):
+            values[name] = attr.Get(code)
 
     def get(name: str, default: Any) -> Any:
         v = values.get(name)
@@ -110,7 +145,8 @@ def read_light(prim: Any) -> LightSettings:
     c = get("inputs:color", None)
     color = (1.0, 1.0, 1.0) if c is None else (float(c[0]), float(c[1]), float(c[2]))
     space = "lin_rec709_scene"
-    if color != (1.0, 1.0, 1.0):  # white has luminance 1 in every scene-linear space
+    if color != (1.0, 1.0, 1.0) or values.get("inputs:enableColorTemperature"):
+        # (white has luminance 1 in every scene-linear space)
         # older USD without the colour-space API: UsdLux's default
         with contextlib.suppress(Exception):
             space = str(Usd.ColorSpaceAPI.ComputeColorSpaceName(prim)) or space
@@ -130,7 +166,9 @@ def read_light(prim: Any) -> LightSettings:
         layout=str(get(F.BAKE_LAYOUT, F.DEFAULT_LAYOUT)),
         tolerance=float(get(F.BAKE_TOLERANCE, F.DEFAULT_TOLERANCE)),
         color=color, exposure=float(get("inputs:exposure", 0.0)), color_space=space,
-        shaping=tuple(shaping))
+        shaping=tuple(shaping),
+        color_temperature=float(get("inputs:colorTemperature", 6500.0))
+        if bool(get("inputs:enableColorTemperature", False)) else None)
 
 
 def check_controls(s: LightSettings) -> None:
@@ -159,5 +197,5 @@ def inputs_hash(profile_sha256: str, s: LightSettings, target: str) -> str:
            "desiredFlux": s.desired_flux, "multiplier": s.multiplier, "tilt": s.tilt,
            "layout": s.layout, "tolerance": s.tolerance, "color": list(s.color),
            "exposure": s.exposure, "colorSpace": s.color_space, "type": s.prim_type,
-           "usdies": __version__}
+           "colorTemperature": s.color_temperature, "usdies": __version__}
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()

@@ -23,15 +23,22 @@ from __future__ import annotations
 
 import os
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from ..errors import UsdiesError
 from . import schema
 from .assets import allowed_roots
 from .author import export_if_changed, override_layer, root_layer
-from .controls import LightError, LightSettings, check_controls, read_light
+from .controls import (
+    CONTROL_ATTRIBUTES,
+    LightError,
+    LightSettings,
+    check_controls,
+    control_times,
+    read_light,
+)
 from .interop import DEFAULT_TARGET, TARGETS
-from .results import LightResult, compute_result
+from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
 from .store import TextureStore, prepare_output
 
@@ -56,6 +63,10 @@ class LightReport:
     """photometric:baked:intensity, candela."""
     warnings: list[str] = field(default_factory=list)
     """What the results cannot do or what the processor changed (processed all the same)."""
+    animated: list[str] = field(default_factory=list)
+    """The controls that are time-sampled (their results are authored as time samples)."""
+    samples: int = 0
+    """The number of times the results are authored at (0: not animated)."""
 
 
 @dataclass
@@ -151,19 +162,23 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
     prims = [p for p in Usd.PrimRange.Stage(stage, predicate)
              if p.HasAPI(API_NAME) or p.HasAttribute(FILE)]
-    # pass 1: read every light; lights with equal controls share one entry, whose profile is
-    # read and baked (once per distinct content and settings) when first seen
-    read: list[tuple[Any, str, LightSettings]] = []
+    # pass 1: read every light's controls, at the default time and at every time one of
+    # them is authored at; each distinct set of controls has its profile read and baked
+    # (once per distinct content and settings) when first seen
+    read: list[tuple[Any, str, LightKey]] = []
     shas: dict[LightSettings, str | LightError] = {}
     for prim in prims:
-        s = read_light(prim)
-        read.append((prim, str(prim.GetPath()), s))
-        if s not in shas:
-            try:
-                shas[s] = _bake(s, store)
-            except LightError as exc:
-                shas[s] = exc
-    # pass 2: results per distinct controls, then per light
+        times = control_times(prim)
+        key = LightKey(read_light(prim), tuple((t, read_light(prim, t)) for t in times),
+                       _animated(prim))
+        read.append((prim, str(prim.GetPath()), key))
+        for s in (key.default, *(st for _t, st in key.samples)):
+            if s not in shas:
+                try:
+                    shas[s] = _bake(s, store)
+                except LightError as exc:
+                    shas[s] = exc
+    # pass 2: results per distinct controls, then per distinct timeline, then per light
     computed: dict[LightSettings, LightResult | LightError] = {}
     for s, sha in shas.items():
         if isinstance(sha, LightError):
@@ -173,18 +188,31 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             computed[s] = compute_result(s, sha, store, outdir, photo_out, renderers)
         except LightError as exc:
             computed[s] = exc
-    lights: list[tuple[Any, str, LightResult]] = []
+    timelines: dict[LightKey, Timeline | LightError] = {}
+    lights: list[tuple[Any, str, Timeline]] = []
     distinct: set[tuple[str, str, float]] = set()
-    for prim, path, s in read:
-        result = computed[s]
-        if isinstance(result, LightError):
-            report.lights.append(LightReport(path, s.file, "error", result.for_light(path)))
+    for prim, path, key in read:
+        if key not in timelines:
+            timelines[key] = _timeline(key, computed)
+        timeline = timelines[key]
+        if isinstance(timeline, LightError):
+            report.lights.append(LightReport(path, key.default.file or _first_file(key),
+                                             "error", timeline.for_light(path)))
             continue
-        distinct.add((result.profile_sha256, s.layout, s.tolerance))
-        lights.append((prim, path, result))
-        report.lights.append(LightReport(path, s.file, "baked", texture=result.store_path,
-                                         intensity=result.intensity,
-                                         warnings=list(result.warnings)))
+        for r in timeline.results():
+            distinct.add((r.profile_sha256, key.default.layout, key.default.tolerance))
+        lights.append((prim, path, timeline))
+        warnings = list(dict.fromkeys(w for r in timeline.results() for w in r.warnings))
+        intensity = prim.GetAttribute("inputs:intensity")
+        if intensity and intensity.GetNumTimeSamples() > 0:
+            warnings.append(f"inputs:intensity is animated in the input "
+                            f"({intensity.GetNumTimeSamples()} samples); the photometric "
+                            "result replaces it (animate photometric:multiplier instead)")
+        report.lights.append(LightReport(
+            path, key.default.file or _first_file(key), "baked",
+            texture=timeline.default.store_path,
+            intensity=timeline.default.intensity, warnings=warnings,
+            animated=list(timeline.animated), samples=len(timeline.samples)))
     report.profiles_baked = store.baked - before
     report.profiles_distinct = len(distinct)
     layer = override_layer(lights, os.path.basename(stage_path))
@@ -201,6 +229,69 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         return report
     report.output = root_out
     return report
+
+
+class LightKey(NamedTuple):
+    """A light's controls at the default time and at each authored time: lights with equal
+    keys get one timeline of results."""
+
+    default: LightSettings
+    samples: tuple[tuple[float, LightSettings], ...]
+    animated: tuple[str, ...]
+
+
+def _animated(prim: Any) -> tuple[str, ...]:
+    out = []
+    for name in CONTROL_ATTRIBUTES:
+        attr = prim.GetAttribute(name)
+        if attr and attr.GetNumTimeSamples() > 0:
+            out.append(name)
+    return tuple(out)
+
+
+def _first_file(key: LightKey) -> str | None:
+    return next((s.file for _t, s in key.samples if s.file), None)
+
+
+def _timeline(key: LightKey, computed: dict[LightSettings, LightResult | LightError]
+              ) -> Timeline | LightError:
+    """The light's results over time, or the first error (naming the time it happens at)."""
+    if not key.samples:
+        r = computed[key.default]
+        return r if isinstance(r, LightError) else Timeline(r)
+    samples = []
+    for t, s in key.samples:
+        r = computed[s]
+        if isinstance(r, LightError):
+            animated = ", ".join(key.animated)
+            return LightError(f"at time {t:g} (animated: {animated}): {r.reason}", r.file,
+                              names_file=r.names_file)
+        samples.append((t, r))
+    default = computed[key.default]
+    if isinstance(default, LightError):   # e.g. authored only as time samples
+        default = samples[0][1]
+    return Timeline(default, tuple(_with_holds(samples, key.samples)), key.animated)
+
+
+HOLD = 1e-3
+"""Frames before a switch of a held control (the profile, the mode, colour temperature on or
+off) at which the previous results are authored once more, so that USD's linear
+interpolation of the float results steps there, as the control does, instead of ramping
+across the whole interval."""
+
+
+def _with_holds(samples: list[tuple[float, LightResult]],
+                settings: tuple[tuple[float, LightSettings], ...]
+                ) -> list[tuple[float, LightResult]]:
+    out = [samples[0]]
+    for (t0, s0), (t1, s1), (_t, r0), nxt in zip(settings, settings[1:], samples, samples[1:],
+                                                 strict=False):
+        held0 = (s0.file, s0.resolved, s0.mode, s0.color_temperature is None)
+        held1 = (s1.file, s1.resolved, s1.mode, s1.color_temperature is None)
+        if held0 != held1 and t1 - t0 > 2 * HOLD:
+            out.append((t1 - HOLD, r0))
+        out.append(nxt)
+    return out
 
 
 def _tf_message(exc: BaseException) -> str:

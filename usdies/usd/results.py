@@ -19,7 +19,7 @@ from .interop import Target, renderer_intensity
 from .schema import BAKED
 from .store import TextureStore
 
-__all__ = ["LightResult", "compute_result"]
+__all__ = ["LightResult", "Timeline", "compute_result"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,25 @@ class LightResult:
         return {name: getattr(self, key) for key, name in BAKED.items()}
 
 
+@dataclass(frozen=True)
+class Timeline:
+    """A light's results over time: what it gets at the default time and, where its controls
+    are animated, at each time they are authored at (shared by lights with equal controls)."""
+
+    default: LightResult
+    """The results at the default time (those of the first sample when the controls are
+    authored only as time samples)."""
+    samples: tuple[tuple[float, LightResult], ...] = ()
+    """(stage time, results) at every time a control is authored at; empty when nothing is
+    animated."""
+    animated: tuple[str, ...] = ()
+    """The controls that are time-sampled."""
+
+    def results(self) -> tuple[LightResult, ...]:
+        """Every distinct result the light has."""
+        return tuple(dict.fromkeys([self.default, *(r for _t, r in self.samples)]))
+
+
 def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
                    override_layer: str, target: Target) -> LightResult:
     """The results for a light's controls, once the store has baked its profile.
@@ -106,8 +125,8 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
                          s.file) from None
     usdlux = renderer_intensity(target, s.prim_type, mode=s.mode, multiplier=mult,
                                 desired_flux=s.desired_flux, flux=rfile.flux,
-                                projected=rfile.projected, exposure=s.exposure, color=s.color,
-                                space=s.color_space)
+                                projected=rfile.projected, exposure=s.exposure,
+                                color=s.emitted_color(), space=s.color_space)
     warnings = []
     if usdlux is None:
         why = (f"a {s.prim_type or 'typeless'} light has no single intensity factor for "

@@ -241,12 +241,16 @@ class BakedResults:
     """The renderer target the UsdLux inputs were authored for (``usdlux``, ``cycles``)."""
 
 
-def baked(prim: Any) -> BakedResults:
-    """Read back the baked results of a light (None for what is not authored)."""
+def baked(prim: Any, time: float | None = None) -> BakedResults:
+    """Read back the baked results of a light at a stage time (None: the default time; an
+    animated light's results are time samples), None for what is not authored."""
+    from pxr import Usd
+
+    code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
     values: dict[str, Any] = {}
     for key, name in BAKED.items():
         attr = prim.GetAttribute(name)
-        v = attr.Get() if attr and attr.HasAuthoredValue() else None
+        v = attr.Get(code) if attr and attr.HasAuthoredValue() else None
         if key == "texture" and v is not None:
             v = v.resolvedPath or v.path
         values[key] = v

@@ -17,7 +17,7 @@ from pxr import UsdLux, UsdValidation
 from ..errors import UsdiesError
 from . import schema as F
 from .assets import parse_profile, read_asset
-from .controls import SHAPING_NEUTRAL, inputs_hash, read_light
+from .controls import SHAPING_NEUTRAL, control_times, inputs_hash, read_light
 
 __all__ = ["PLUGIN", "VALIDATOR_NAMES", "validate_stage"]
 
@@ -45,43 +45,56 @@ def _baked_package(prim: Any) -> bool:
     return is_baked_package(prim.GetStage())
 
 
+def _over_time(prim: Any) -> list[tuple[str, Any]]:
+    """The light's controls where they are checked: at every time one of them is authored at
+    when any is animated (a control authored only as time samples has no default-time
+    value), else at the default time; as (``" at time T"`` or ``""``, settings)."""
+    times = control_times(prim)
+    if not times:
+        return [("", read_light(prim))]
+    return [(f" at time {t:g}", read_light(prim, t)) for t in times]
+
+
 def _profile_resolves(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim):
         return []
-    s = read_light(prim)
-    if s.file is None and _baked_package(prim):
-        return []
-    if s.file is None:
-        return [_error("MissingProfile", prim, f"{prim.GetPath()}: {F.FILE} is not authored",
-                       F.FILE)]
-    if s.resolved is None:
-        return [_error("UnresolvedProfile", prim,
-                       f"{prim.GetPath()}: profile {s.file} does not resolve", F.FILE)]
+    for when, s in _over_time(prim):
+        if s.file is None and _baked_package(prim):
+            return []
+        if s.file is None:
+            return [_error("MissingProfile", prim,
+                           f"{prim.GetPath()}: {F.FILE} is not authored{when}", F.FILE)]
+        if s.resolved is None:
+            return [_error("UnresolvedProfile", prim,
+                           f"{prim.GetPath()}: profile {s.file} does not resolve{when}",
+                           F.FILE)]
     return []
 
 
 def _profile_readable(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim):
         return []
-    s = read_light(prim)
-    if s.resolved is None:
-        return []  # reported by ProfileResolves
-    try:
-        parse_profile(read_asset(s.resolved), s.resolved)
-    except UsdiesError as exc:
-        return [_error("UnreadableProfile", prim, f"{prim.GetPath()}: profile {s.file}: {exc}",
-                       F.FILE)]
+    seen: set[str] = set()
+    for when, s in _over_time(prim):
+        if s.resolved is None or s.resolved in seen:
+            continue  # a missing profile is reported by ProfileResolves
+        seen.add(s.resolved)
+        try:
+            parse_profile(read_asset(s.resolved), s.resolved)
+        except UsdiesError as exc:
+            return [_error("UnreadableProfile", prim,
+                           f"{prim.GetPath()}: profile {s.file}{when}: {exc}", F.FILE)]
     return []
 
 
 def _mask_has_flux(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim):
         return []
-    s = read_light(prim)
-    if s.mode == "mask" and not (s.desired_flux is not None and s.desired_flux > 0):
-        return [_error("MaskWithoutDesiredFlux", prim,
-                       f"{prim.GetPath()}: mask mode needs {F.DESIRED_FLUX} > 0 lumens",
-                       F.DESIRED_FLUX)]
+    for when, s in _over_time(prim):
+        if s.mode == "mask" and not (s.desired_flux is not None and s.desired_flux > 0):
+            return [_error("MaskWithoutDesiredFlux", prim,
+                           f"{prim.GetPath()}: mask mode needs {F.DESIRED_FLUX} > 0 "
+                           f"lumens{when}", F.DESIRED_FLUX)]
     return []
 
 
@@ -106,21 +119,57 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
         return [_error("BakedResultsMissing", prim,
                        f"{prim.GetPath()}: not processed: {', '.join(missing)} missing "
                        "(run usdies process)")]
-    if s.resolved is None or _baked_package(prim):
-        return []
-    try:
-        data = read_asset(s.resolved)
-    except UsdiesError:
+    if _baked_package(prim):
         return []
     import hashlib
 
     target_attr = prim.GetAttribute(F.BAKED["target"])
     target = str(target_attr.Get()) if target_attr and target_attr.HasAuthoredValue() else ""
-    if stored != inputs_hash(hashlib.sha256(data).hexdigest(), s, target):
-        return [_error("BakedResultsStale", prim,
-                       f"{prim.GetPath()}: baked results are stale: the profile or a setting "
-                       "changed since they were computed (run usdies process again)",
+    shas: dict[str, str | None] = {}
+
+    def current(settings: Any) -> str | None:
+        """The inputs hash the controls give now (None: the profile cannot be read, which
+        ProfileResolves and ProfileReadable report)."""
+        if settings.resolved is None:
+            return None
+        if settings.resolved not in shas:
+            try:
+                shas[settings.resolved] = hashlib.sha256(read_asset(settings.resolved)) \
+                    .hexdigest()
+            except UsdiesError:
+                shas[settings.resolved] = None
+        sha = shas[settings.resolved]
+        return None if sha is None else inputs_hash(sha, settings, target)
+
+    controls = control_times(prim)
+    stored_times = list(attr.GetTimeSamples())
+    stale = _error("BakedResultsStale", prim,
+                   f"{prim.GetPath()}: baked results are stale: the profile or a setting "
+                   "changed since they were computed (run usdies process again)",
+                   F.BAKED["inputs_hash"])
+    if not stored_times:
+        if controls:
+            return [_error("BakedResultsNotAnimated", prim,
+                           f"{prim.GetPath()}: its controls gained time samples after "
+                           f"processing ({len(controls)} times, from {controls[0]:g}): the "
+                           "results hold one value (run usdies process again)",
+                           F.BAKED["inputs_hash"])]
+        now = current(s)
+        return [stale] if now is not None and now != stored else []
+    new = sorted(set(controls) - set(stored_times))
+    if new:
+        return [_error("BakedResultsNotAnimated", prim,
+                       f"{prim.GetPath()}: its controls gained time samples after processing "
+                       f"(at {', '.join(f'{t:g}' for t in new[:5])}"
+                       f"{', ...' if len(new) > 5 else ''}): run usdies process again",
                        F.BAKED["inputs_hash"])]
+    for t in controls:   # every time a control is authored at: a stale sample is an error
+        now = current(read_light(prim, t))
+        if now is not None and now != attr.Get(t):
+            return [_error("BakedResultsStale", prim,
+                           f"{prim.GetPath()}: baked results are stale at time {t:g}: the "
+                           "profile or a setting changed since they were computed (run "
+                           "usdies process again)", F.BAKED["inputs_hash"])]
     return []
 
 
