@@ -64,7 +64,7 @@ def _author(layer: Any, path: str, timeline: Timeline) -> None:
     strings and assets are held)."""
     from pxr import Sdf
 
-    spec = Sdf.CreatePrimInLayer(layer, path)
+    spec = Sdf.CreatePrimInLayer(layer, Sdf.Path(path))
     spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["ShapingAPI"]))
     default = _items(timeline.default)
     per_time = [(t, dict((n, v) for n, _ty, v in _items(r))) for t, r in timeline.samples]
@@ -80,43 +80,34 @@ def _author(layer: Any, path: str, timeline: Timeline) -> None:
                     layer.SetTimeSample(attr.path, t, v)
 
 
-def _instances_holding(prims: Sequence[Any]) -> set[str]:
-    """Paths of the instances (nested ones too) above lights that are instance proxies."""
-    out: set[str] = set()
-    for prim in prims:
-        if prim.IsInstanceProxy():
-            p = prim.GetParent()
-            while p and not p.IsPseudoRoot():
-                if p.IsInstance():
-                    out.add(str(p.GetPath()))
-                p = p.GetParent()
-    return out
-
-
-def override_layer(lights: Sequence[tuple[Any, str, Timeline]], source_name: str) -> Any:
-    """An anonymous layer with every light's results: `lights` are (prim, prim path,
-    timeline); lights sharing one timeline object share one template spec."""
+def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
+                   source_name: str) -> Any:
+    """An anonymous layer with every light's results: `lights` are (spec path, timeline,
+    instances above the light); the spec path may hold variant selections
+    (``/Set{look=warm}Lamp``: the results go inside that variant). Lights sharing one
+    timeline object share one template spec."""
     from pxr import Sdf
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
     with Sdf.ChangeBlock():
-        for path in sorted(_instances_holding([prim for prim, _p, _r in lights])):
-            Sdf.CreatePrimInLayer(layer, path).instanceable = False
+        for path in sorted({i for _p, _r, instances in lights for i in instances}):
+            Sdf.CreatePrimInLayer(layer, Sdf.Path(path)).instanceable = False
         templates = Sdf.Layer.CreateAnonymous(".usda")
         made: dict[int, str] = {}
         parents: set[str] = set()
-        for _prim, path, result in sorted(lights, key=lambda r: r[1]):
+        for path, result, _i in sorted(lights, key=lambda r: r[0]):
             if id(result) not in made:
                 made[id(result)] = f"/T{len(made)}"
                 _author(templates, made[id(result)], result)
-            parent = path.rsplit("/", 1)[0]
-            if parent and parent not in parents:
-                Sdf.CreatePrimInLayer(layer, parent)
+            spec_path = Sdf.Path(path)
+            parent = str(spec_path.GetParentPath())
+            if parent != "/" and parent not in parents:
+                Sdf.CreatePrimInLayer(layer, Sdf.Path(parent))
                 parents.add(parent)
-            if layer.GetPrimAtPath(path):  # already there (an ancestor of another light)
+            if layer.GetPrimAtPath(spec_path):  # already there (an ancestor of another light)
                 _author(layer, path, result)
             else:
-                Sdf.CopySpec(templates, made[id(result)], layer, path)
+                Sdf.CopySpec(templates, made[id(result)], layer, spec_path)
     layer.documentation = (f"Photometric results baked by usdies {__version__} from "
                            f"{source_name}. Generated: do not edit.")
     return layer

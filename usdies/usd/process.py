@@ -41,6 +41,7 @@ from .interop import DEFAULT_TARGET, TARGETS
 from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
 from .store import TextureStore, prepare_output
+from .variants import Selection, light_variant_sets, variant_path, walk_variants
 
 __all__ = ["LightReport", "StageReport", "process", "process_stage"]
 
@@ -87,6 +88,9 @@ class StageReport:
     """A stage-level error that stopped processing (cannot open, cannot write), or None."""
     problems: list[str] = field(default_factory=list)
     """Stage-level problems that did not stop it (e.g. references that do not resolve)."""
+    variant_switches: int = 0
+    """Variant selections switched to read lights in every variant (each recomposes only the
+    switched prim's subtree)."""
 
     @property
     def ok(self) -> bool:
@@ -159,20 +163,14 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     store = store or TextureStore(outdir)
     store.roots = allowed_roots(stage, allow_roots)
     before = store.baked
-    predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
-    prims = [p for p in Usd.PrimRange.Stage(stage, predicate)
-             if p.HasAPI(API_NAME) or p.HasAttribute(FILE)]
     # pass 1: read every light's controls, at the default time and at every time one of
-    # them is authored at; each distinct set of controls has its profile read and baked
-    # (once per distinct content and settings) when first seen
-    read: list[tuple[Any, str, LightKey]] = []
+    # them is authored at, in every variant that holds photometric lights; each distinct set
+    # of controls has its profile read and baked (once per content and settings) when first
+    # seen
+    records, report.variant_switches = _read_lights(stage)
     shas: dict[LightSettings, str | LightError] = {}
-    for prim in prims:
-        times = control_times(prim)
-        key = LightKey(read_light(prim), tuple((t, read_light(prim, t)) for t in times),
-                       _animated(prim))
-        read.append((prim, str(prim.GetPath()), key))
-        for s in (key.default, *(st for _t, st in key.samples)):
+    for rec in records:
+        for s in (rec.key.default, *(st for _t, st in rec.key.samples)):
             if s not in shas:
                 try:
                     shas[s] = _bake(s, store)
@@ -189,9 +187,10 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         except LightError as exc:
             computed[s] = exc
     timelines: dict[LightKey, Timeline | LightError] = {}
-    lights: list[tuple[Any, str, Timeline]] = []
+    lights: list[tuple[str, Timeline, tuple[str, ...]]] = []
     distinct: set[tuple[str, str, float]] = set()
-    for prim, path, key in read:
+    for rec in records:
+        path, key = rec.spec_path, rec.key
         if key not in timelines:
             timelines[key] = _timeline(key, computed)
         timeline = timelines[key]
@@ -201,12 +200,11 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             continue
         for r in timeline.results():
             distinct.add((r.profile_sha256, key.default.layout, key.default.tolerance))
-        lights.append((prim, path, timeline))
+        lights.append((path, timeline, rec.instances))
         warnings = list(dict.fromkeys(w for r in timeline.results() for w in r.warnings))
-        intensity = prim.GetAttribute("inputs:intensity")
-        if intensity and intensity.GetNumTimeSamples() > 0:
+        if rec.intensity_samples:
             warnings.append(f"inputs:intensity is animated in the input "
-                            f"({intensity.GetNumTimeSamples()} samples); the photometric "
+                            f"({rec.intensity_samples} samples); the photometric "
                             "result replaces it (animate photometric:multiplier instead)")
         report.lights.append(LightReport(
             path, key.default.file or _first_file(key), "baked",
@@ -229,6 +227,64 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         return report
     report.output = root_out
     return report
+
+
+class LightRecord(NamedTuple):
+    """What pass 1 keeps of a light (no Usd.Prim: a variant switch expires those)."""
+
+    spec_path: str
+    """Where its results go in the override layer: its prim path, inside the variants it was
+    read in (``/World/Set{look=warm}Lamp``)."""
+    key: LightKey
+    intensity_samples: int
+    """Time samples of the input's own inputs:intensity (replaced by the results)."""
+    instances: tuple[str, ...]
+    """The instances above it (it is an instance proxy): made non-instanceable."""
+
+
+def _is_light(prim: Any) -> bool:
+    return bool(prim.HasAPI(API_NAME) or prim.HasAttribute(FILE))
+
+
+def _record(prim: Any, selections: tuple[Selection, ...]) -> LightRecord:
+    times = control_times(prim)
+    key = LightKey(read_light(prim), tuple((t, read_light(prim, t)) for t in times),
+                   _animated(prim))
+    intensity = prim.GetAttribute("inputs:intensity")
+    instances = []
+    if prim.IsInstanceProxy():
+        p = prim.GetParent()
+        while p and not p.IsPseudoRoot():
+            if p.IsInstance():
+                instances.append(variant_path(str(p.GetPath()), selections))
+            p = p.GetParent()
+    return LightRecord(variant_path(str(prim.GetPath()), selections), key,
+                       intensity.GetNumTimeSamples() if intensity else 0, tuple(instances))
+
+
+def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
+    """Every photometric light of the stage (instance proxies included), those under a prim
+    with a light variant set once per variant combination; and the variant switches made."""
+    from pxr import Usd
+
+    predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
+    records: list[LightRecord] = []
+    roots: list[str] = []
+    it = iter(Usd.PrimRange.Stage(stage, predicate))
+    for prim in it:
+        if light_variant_sets(prim):
+            roots.append(str(prim.GetPath()))
+            it.PruneChildren()   # read below, once per variant (the prim itself included)
+            continue
+        if _is_light(prim):
+            records.append(_record(prim, ()))
+
+    def visit(prim: Any, selections: tuple[Selection, ...]) -> None:
+        if _is_light(prim):
+            records.append(_record(prim, selections))
+
+    switches = sum(walk_variants(stage, stage.GetPrimAtPath(p), visit) for p in roots)
+    return records, switches
 
 
 class LightKey(NamedTuple):
