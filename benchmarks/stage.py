@@ -1,4 +1,6 @@
-"""Benchmark: the stage processor end to end on 10,000 lights over 100 distinct profiles.
+"""Benchmark: the stage processor end to end on 10,000 lights over 100 distinct profiles, an
+animated case (a 1,000-frame flicker on 1,000 lights) and a variant case (a set of 1,000
+variants with a light each).
 
 Side by side in the same run with the floor: bare Sdf authoring of the same attributes (the
 values precomputed) into a layer inside one Sdf.ChangeBlock, and writing it. The processor
@@ -7,7 +9,14 @@ baking every distinct profile once (into an empty texture store each run), and t
 
 The last line of output is one JSON object with the figures, including ``ratio_vs_sdf_floor``.
 
-    .venv/bin/python benchmarks/stage.py [--lights N] [--profiles K] [--runs R]
+    .venv/bin/python benchmarks/stage.py [--lights N] [--profiles K] [--runs R] [--quick]
+
+Animated: the same 1,000 lights processed unanimated and with ``photometric:multiplier``
+keyed at every frame (10 flicker phases, so 10 distinct timelines), side by side with the
+floor of authoring the samples the processor wrote with bare Sdf; ``animated_extra_vs_floor``
+is (animated - unanimated) / that floor. Variants: 1,000 variants of one set, each holding a
+light, against the same 1,000 lights without variants; ``variant_switches`` counts the
+selections switched (one per variant, each recomposing only that prim's subtree).
 """
 
 from __future__ import annotations
@@ -108,11 +117,128 @@ def sdf_floor(out_layer: Path, reference: Path) -> float:
     return time.perf_counter() - t0
 
 
+def make_animated(path: Path, profile: Path, lights: int, frames: int, phases: int,
+                  animated: bool) -> None:
+    from pxr import Sdf
+
+    layer = Sdf.Layer.CreateNew(str(path))
+    layer.defaultPrim = "World"
+    times = np.arange(1, frames + 1, dtype=np.float64)
+    curves = [0.6 + 0.4 * np.sin(times * 0.7 + k) for k in range(phases)]
+    with Sdf.ChangeBlock():
+        world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+        for i in range(lights):
+            prim = Sdf.PrimSpec(world, f"L{i:05d}", Sdf.SpecifierDef, "SphereLight")
+            prim.SetInfo("apiSchemas", Sdf.TokenListOp.Create(
+                prependedItems=["PhotometricLightAPI"]))
+            Sdf.AttributeSpec(prim, S.FILE, Sdf.ValueTypeNames.Asset).default = \
+                Sdf.AssetPath(f"./profiles/{profile.name}")
+            m = Sdf.AttributeSpec(prim, S.MULTIPLIER, Sdf.ValueTypeNames.Float)
+            if animated:
+                for t, v in zip(times, curves[i % phases], strict=True):
+                    layer.SetTimeSample(m.path, float(t), float(v))
+            else:
+                m.default = 0.6
+    layer.Save()
+
+
+def samples_floor(out_layer: Path, reference: Path) -> float:
+    """Author the time samples the processor wrote (read back beforehand) with bare Sdf into
+    a new layer, and write it: the time, in seconds."""
+    from pxr import Sdf
+
+    src = Sdf.Layer.FindOrOpen(str(reference))
+    items = []
+    for path in src.ListAllTimeSamples() and _attribute_paths(src):
+        a = src.GetAttributeAtPath(path)
+        items.append((path, a.typeName, [(t, src.QueryTimeSample(path, t))
+                                          for t in src.ListTimeSamplesForPath(path)]))
+    t0 = time.perf_counter()
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    with Sdf.ChangeBlock():
+        for path, type_name, samples in items:
+            spec = Sdf.CreatePrimInLayer(layer, path.GetPrimPath())
+            attr = Sdf.AttributeSpec(spec, path.name, type_name)
+            for t, v in samples:
+                layer.SetTimeSample(attr.path, t, v)
+    out_layer.write_bytes(layer.ExportToString().encode())
+    return time.perf_counter() - t0
+
+
+def _attribute_paths(layer: object) -> list:  # type: ignore[type-arg]
+    out = []
+    layer.Traverse("/", lambda p: out.append(p) if p.IsPropertyPath()  # type: ignore[attr-defined]
+                   and layer.GetNumTimeSamplesForPath(p) else None)  # type: ignore[attr-defined]
+    return out
+
+
+def animated_case(work: Path, profile: Path, lights: int, frames: int) -> dict[str, object]:
+    times = {}
+    for animated in (False, True):
+        stage = work / f"anim{int(animated)}.usda"
+        make_animated(stage, profile, lights, frames, 10, animated)
+        out = work / f"anim_out{int(animated)}"
+        t0 = time.perf_counter()
+        report = process_stage(str(stage), str(out))
+        times[animated] = time.perf_counter() - t0
+        assert report.ok and report.profiles_baked <= 1
+    floor = samples_floor(work / "anim_floor.usda", work / "anim_out1" / "anim1.photometric.usda")
+    from pxr import Sdf
+
+    written = sum(Sdf.Layer.FindOrOpen(str(work / "anim_out1" / "anim1.photometric.usda"))
+                  .GetNumTimeSamplesForPath(p) for p in _attribute_paths(
+                      Sdf.Layer.FindOrOpen(str(work / "anim_out1" / "anim1.photometric.usda"))))
+    return {"animated_lights": lights, "frames": frames,
+            "unanimated_s": round(times[False], 3), "animated_s": round(times[True], 3),
+            "samples_written": written, "samples_floor_s": round(floor, 3),
+            "animated_extra_vs_floor": round((times[True] - times[False]) / floor, 3)}
+
+
+def variant_case(work: Path, profile: Path, variants: int) -> dict[str, object]:
+    from pxr import Sdf
+
+    result: dict[str, object] = {"variants": variants}
+    for with_variants in (False, True):
+        path = work / f"var{int(with_variants)}.usda"
+        layer = Sdf.Layer.CreateNew(str(path))
+        world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+        lib = Sdf.PrimSpec(world, "Library", Sdf.SpecifierDef, "Xform")
+        with Sdf.ChangeBlock():
+            if with_variants:
+                vs = Sdf.VariantSetSpec(lib, "fixture")
+                lib.variantSetNameList.prependedItems.append("fixture")
+                lib.variantSelections["fixture"] = "v00000"
+            for k in range(variants):
+                parent = Sdf.VariantSpec(vs, f"v{k:05d}").primSpec if with_variants else lib
+                prim = Sdf.PrimSpec(parent, "Lamp" if with_variants else f"Lamp{k:05d}",
+                                    Sdf.SpecifierDef, "SphereLight")
+                prim.SetInfo("apiSchemas", Sdf.TokenListOp.Create(
+                    prependedItems=["PhotometricLightAPI"]))
+                Sdf.AttributeSpec(prim, S.FILE, Sdf.ValueTypeNames.Asset).default = \
+                    Sdf.AssetPath(f"./profiles/{profile.name}")
+                Sdf.AttributeSpec(prim, S.MULTIPLIER, Sdf.ValueTypeNames.Float).default = \
+                    1.0 + k
+        layer.Save()
+        t0 = time.perf_counter()
+        report = process_stage(str(path), str(work / f"var_out{int(with_variants)}"))
+        elapsed = time.perf_counter() - t0
+        assert report.ok and len(report.lights) == variants
+        key = "variants_s" if with_variants else "same_lights_without_variants_s"
+        result[key] = round(elapsed, 3)
+        if with_variants:
+            result["variant_switches"] = report.variant_switches
+    result["variant_ratio"] = round(float(result["variants_s"])  # type: ignore[arg-type]
+                                    / float(result["same_lights_without_variants_s"]),  # type: ignore[arg-type]
+                                    3)
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--lights", type=int, default=10_000)
     ap.add_argument("--profiles", type=int, default=100)
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="smaller animated and variant cases")
     args = ap.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="usdies-stage-bench-"))
     try:
@@ -143,8 +269,15 @@ def main(argv: list[str] | None = None) -> int:
             "ratio_vs_sdf_floor": round(statistics.median(ratios), 3),
             "runs": args.runs,
         }
+        n = 200 if args.quick else 1000
+        result.update(animated_case(work, profiles[0], n, n))
+        result.update(variant_case(work, profiles[0], n))
         print(f"{args.lights} lights, {args.profiles} profiles: process "
               f"{result['process_s_median']} s, Sdf floor {result['sdf_floor_s_median']} s")
+        print(f"animated {n} lights x {n} frames: {result['animated_s']} s against "
+              f"{result['unanimated_s']} s unanimated; samples floor {result['samples_floor_s']} s")
+        print(f"{n} variants: {result['variants_s']} s against "
+              f"{result['same_lights_without_variants_s']} s for the same lights unvaried")
         print(json.dumps(result))
         return 0
     finally:

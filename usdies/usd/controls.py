@@ -17,7 +17,8 @@ from ..errors import UsdiesError
 from . import schema as F
 
 __all__ = ["CONTROL_ATTRIBUTES", "SHAPING_NEUTRAL", "LightError", "LightSettings",
-           "check_controls", "control_times", "inputs_hash", "read_light"]
+           "check_controls", "control_times", "inputs_hash", "read_light", "read_timeline",
+           "stage_is_animated"]
 
 CONTROL_ATTRIBUTES = (F.FILE, F.MODE, F.DESIRED_FLUX, F.MULTIPLIER, F.TILT, "inputs:exposure",
                       "inputs:color", "inputs:enableColorTemperature", "inputs:colorTemperature")
@@ -108,6 +109,13 @@ class LightError(UsdiesError):
         return f"{where}: {self.reason}"
 
 
+def stage_is_animated(stage: Any) -> bool:
+    """True when any layer the stage uses (value clips' layers included) holds a time sample:
+    otherwise no control can be animated, and no light need be asked for its samples."""
+    return any(layer.ListAllTimeSamples()
+               for layer in stage.GetUsedLayers(includeClipLayers=True))
+
+
 def control_times(prim: Any) -> tuple[float, ...]:
     """The stage times (layer offsets, scales and value clips applied, as USD composes them)
     at which any of the light's :data:`CONTROL_ATTRIBUTES` is authored; empty when none is
@@ -120,20 +128,78 @@ def control_times(prim: Any) -> tuple[float, ...]:
     return tuple(sorted(times))
 
 
-def read_light(prim: Any, time: float | None = None) -> LightSettings:
+def read_light(prim: Any, time: float | None = None, *, timed: bool = True) -> LightSettings:
     """Read a photometric light's controls: composed values at `time` (a stage time code; None:
     the default time), the schema's fallbacks where nothing is authored. The bake settings
-    (layout, tolerance) are read at the default time: one bake serves every frame."""
-    import contextlib
-
-    from pxr import Usd, UsdLux
+    (layout, tolerance) are read at the default time: one bake serves every frame. `timed`
+    False says the stage has no time samples at all (no value clips either), which saves
+    asking each control for them."""
+    from pxr import Usd
 
     code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
     values = {a.GetName(): a.Get() for a in prim.GetAuthoredAttributes()}
-    for name in CONTROL_ATTRIBUTES:   # also where only a value clip authors them
+    for name in CONTROL_ATTRIBUTES if timed else ():  # also where only a value clip has them
         attr = prim.GetAttribute(name)
         if attr and (name in values or attr.GetNumTimeSamples()):
             values[name] = attr.Get(code)
+    return _settings(prim, values, _color_space(prim, values))
+
+
+def read_timeline(prim: Any, memo: dict[Any, LightSettings] | None = None
+                  ) -> tuple[LightSettings, tuple[tuple[float, LightSettings], ...],
+                             tuple[str, ...]]:
+    """A light's controls at the default time, at every time one of them is authored at, and
+    the names of the animated ones. Only the animated controls are read again at each time
+    (one Get each); lights whose animated values repeat share settings objects through
+    `memo` (a dict the caller keeps across lights)."""
+    from pxr import Usd
+
+    attrs = [(name, prim.GetAttribute(name)) for name in CONTROL_ATTRIBUTES]
+    animated = [(name, a) for name, a in attrs if a and a.GetNumTimeSamples()]
+    if not animated:
+        return read_light(prim, timed=False), (), ()
+    values = {a.GetName(): a.Get() for a in prim.GetAuthoredAttributes()}
+    for name, a in animated:    # at the default time, as read_light reads it
+        values[name] = a.Get()
+    space = _color_space(prim, values)
+    default = _settings(prim, values, space)
+    times = sorted({t for _n, a in animated for t in a.GetTimeSamples()})
+    memo = {} if memo is None else memo
+    samples = []
+    for t in times:
+        code = Usd.TimeCode(t)
+        now = tuple(a.Get(code) for _n, a in animated)
+        key = (default, space, tuple(n for n, _a in animated), now)
+        s = memo.get(key)
+        if s is None:
+            timed_values = dict(values)
+            timed_values.update((n, v) for (n, _a), v in zip(animated, now, strict=True))
+            s = memo[key] = _settings(prim, timed_values, space)
+        samples.append((t, s))
+    return default, tuple(samples), tuple(n for n, _a in animated)
+
+
+def _color_space(prim: Any, values: dict[str, Any]) -> str:
+    """The colour space the light's colour is in (UsdLux's default where it cannot matter)."""
+    import contextlib
+
+    from pxr import Usd
+
+    space = "lin_rec709_scene"
+    c = values.get("inputs:color")
+    if (c is not None and tuple(c) != (1.0, 1.0, 1.0)) \
+            or values.get("inputs:enableColorTemperature") \
+            or prim.GetAttribute("inputs:color").GetNumTimeSamples():
+        # (white has luminance 1 in every scene-linear space)
+        # older USD without the colour-space API: UsdLux's default
+        with contextlib.suppress(Exception):
+            space = str(Usd.ColorSpaceAPI.ComputeColorSpaceName(prim)) or space
+    return space
+
+
+def _settings(prim: Any, values: dict[str, Any], space: str) -> LightSettings:
+    """Settings from attribute values (name -> value; missing: the schema's fallback)."""
+    from pxr import UsdLux
 
     def get(name: str, default: Any) -> Any:
         v = values.get(name)
@@ -144,12 +210,6 @@ def read_light(prim: Any, time: float | None = None) -> LightSettings:
     resolved = asset.resolvedPath if asset is not None and asset.resolvedPath else None
     c = get("inputs:color", None)
     color = (1.0, 1.0, 1.0) if c is None else (float(c[0]), float(c[1]), float(c[2]))
-    space = "lin_rec709_scene"
-    if color != (1.0, 1.0, 1.0) or values.get("inputs:enableColorTemperature"):
-        # (white has luminance 1 in every scene-linear space)
-        # older USD without the colour-space API: UsdLux's default
-        with contextlib.suppress(Exception):
-            space = str(Usd.ColorSpaceAPI.ComputeColorSpaceName(prim)) or space
     desired = get(F.DESIRED_FLUX, None)
     shaping = []
     for name, neutral in SHAPING_NEUTRAL.items():

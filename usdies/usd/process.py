@@ -30,12 +30,12 @@ from . import schema
 from .assets import allowed_roots
 from .author import export_if_changed, override_layer, root_layer
 from .controls import (
-    CONTROL_ATTRIBUTES,
     LightError,
     LightSettings,
     check_controls,
-    control_times,
     read_light,
+    read_timeline,
+    stage_is_animated,
 )
 from .interop import DEFAULT_TARGET, TARGETS
 from .results import LightResult, Timeline, compute_result
@@ -189,6 +189,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     timelines: dict[LightKey, Timeline | LightError] = {}
     lights: list[tuple[str, Timeline, tuple[str, ...]]] = []
     distinct: set[tuple[str, str, float]] = set()
+    seen: dict[int, list[str]] = {}
     for rec in records:
         path, key = rec.spec_path, rec.key
         if key not in timelines:
@@ -198,10 +199,13 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             report.lights.append(LightReport(path, key.default.file or _first_file(key),
                                              "error", timeline.for_light(path)))
             continue
-        for r in timeline.results():
-            distinct.add((r.profile_sha256, key.default.layout, key.default.tolerance))
+        if id(timeline) not in seen:   # once per distinct timeline, not per light
+            results = timeline.results()
+            seen[id(timeline)] = list(dict.fromkeys(w for r in results for w in r.warnings))
+            distinct.update((r.profile_sha256, key.default.layout, key.default.tolerance)
+                            for r in results)
         lights.append((path, timeline, rec.instances))
-        warnings = list(dict.fromkeys(w for r in timeline.results() for w in r.warnings))
+        warnings = list(seen[id(timeline)])
         if rec.intensity_samples:
             warnings.append(f"inputs:intensity is animated in the input "
                             f"({rec.intensity_samples} samples); the photometric "
@@ -246,11 +250,14 @@ def _is_light(prim: Any) -> bool:
     return bool(prim.HasAPI(API_NAME) or prim.HasAttribute(FILE))
 
 
-def _record(prim: Any, selections: tuple[Selection, ...]) -> LightRecord:
-    times = control_times(prim)
-    key = LightKey(read_light(prim), tuple((t, read_light(prim, t)) for t in times),
-                   _animated(prim))
-    intensity = prim.GetAttribute("inputs:intensity")
+def _record(prim: Any, selections: tuple[Selection, ...], timed: bool,
+            memo: dict[Any, LightSettings]) -> LightRecord:
+    if not timed:   # a stage without a single time sample: the default time is all there is
+        key = LightKey(read_light(prim, timed=False), (), ())
+        intensity = None
+    else:
+        key = LightKey(*read_timeline(prim, memo))
+        intensity = prim.GetAttribute("inputs:intensity")
     instances = []
     if prim.IsInstanceProxy():
         p = prim.GetParent()
@@ -268,6 +275,8 @@ def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
     from pxr import Usd
 
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
+    timed = stage_is_animated(stage)
+    memo: dict[Any, LightSettings] = {}
     records: list[LightRecord] = []
     roots: list[str] = []
     it = iter(Usd.PrimRange.Stage(stage, predicate))
@@ -277,11 +286,11 @@ def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
             it.PruneChildren()   # read below, once per variant (the prim itself included)
             continue
         if _is_light(prim):
-            records.append(_record(prim, ()))
+            records.append(_record(prim, (), timed, memo))
 
     def visit(prim: Any, selections: tuple[Selection, ...]) -> None:
         if _is_light(prim):
-            records.append(_record(prim, selections))
+            records.append(_record(prim, selections, timed, memo))
 
     switches = sum(walk_variants(stage, stage.GetPrimAtPath(p), visit) for p in roots)
     return records, switches
@@ -294,15 +303,6 @@ class LightKey(NamedTuple):
     default: LightSettings
     samples: tuple[tuple[float, LightSettings], ...]
     animated: tuple[str, ...]
-
-
-def _animated(prim: Any) -> tuple[str, ...]:
-    out = []
-    for name in CONTROL_ATTRIBUTES:
-        attr = prim.GetAttribute(name)
-        if attr and attr.GetNumTimeSamples() > 0:
-            out.append(name)
-    return tuple(out)
 
 
 def _first_file(key: LightKey) -> str | None:
