@@ -20,7 +20,6 @@ from .._atomic import publish, temporary_beside
 from .._version import __version__
 from .assets import relative_asset
 from .controls import SHAPING_NEUTRAL
-from .interop import TARGETS
 from .results import LightResult, Timeline
 from .schema import BAKED
 
@@ -43,11 +42,8 @@ def _items(result: LightResult) -> list[tuple[str, str, Any]]:
                           Sdf.AssetPath(v) if key == "texture" else v))
     items.append(("inputs:shaping:ies:file", "Asset", Sdf.AssetPath(result.ies_file)))
     items.append(("inputs:shaping:ies:normalize", "Bool", False))
-    # the profile is the distribution: no cone, focus or angle scale on top of it (a target
-    # whose importer turns any authored cone into a spot light gets the cone blocked)
-    block = TARGETS[result.target].block_cone
-    items.extend((name, "Float", Sdf.ValueBlock() if block and ":cone:" in name else value)
-                 for name, value in SHAPING_NEUTRAL.items())
+    # the profile is the distribution: no cone, focus or angle scale on top of it
+    items.extend((name, "Float", value) for name, value in SHAPING_NEUTRAL.items())
     if result.usdlux_intensity is not None:
         items.append(("inputs:normalize", "Bool", True))
         items.append(("inputs:intensity", "Float", result.usdlux_intensity))

@@ -126,10 +126,6 @@ class Target:
     the table index): the file is then resampled onto an even grid."""
     interpolation: str = "bilinear"
     """How the renderer interpolates between the file's angles."""
-    block_cone: bool = False
-    """True when any authored cone angle changes the light (Blender's importer makes a spot
-    light of it): the cone inputs are then blocked (Sdf.ValueBlock) instead of set to a
-    neutral value."""
 
     def usdies_c(self, file_c: np.ndarray) -> np.ndarray:
         """usdies' C angle (degrees) of the direction where the renderer puts file angle C."""
@@ -156,7 +152,7 @@ TARGETS: dict[str, Target] = {
         emission={"SphereLight": Emission(math.pi, False),
                   "DiskLight": Emission(4.0 * math.pi, True),
                   "RectLight": Emission(4.0 * math.pi, True)},
-        uniform_grid=True, interpolation="Catmull-Rom in the table index", block_cone=True,
+        uniform_grid=True, interpolation="Catmull-Rom in the table index",
         evidence="Measured with bpy 5.0.1 renders of a diffuse plane (tests/blender): C0 on "
         "the light's -Y and C90 on -X, a mirror of usdies' frame (Cycles' svm/ies.h: "
         "h = atan2(x, y) + pi); a point light of Strength P with an IES Texture node emits "
@@ -166,7 +162,10 @@ TARGETS: dict[str, Target] = {
         "light of energy pi x inputs:intensity x 2^exposure x color (usd_reader_light.cc). "
         "Its reader treats uneven angle steps as even (Catmull-Rom in the index), so the "
         "file is resampled onto an even grid. The importer ignores the IES file itself: "
-        "see usdies.blender."),
+        "see usdies.blender. It makes a spot light of a sphere light with a cone (authored "
+        "or blocked: a blocked one becomes a 180 degree cone that cuts the upper "
+        "hemisphere), so the cone is authored at 180 degrees, which it imports as a 360 "
+        "degree spot, rendered as a point light (measured)."),
 }
 """Every target usdies can author for, by name."""
 
