@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from bpy_support import bpy_python
 from pxr import Sdf
 
 from usdies.errors import UsdiesError
@@ -37,18 +38,6 @@ ROOT = Path(__file__).resolve().parent.parent
 DRIVER = ROOT / "tests" / "blender" / "render_stage.py"
 STAGES = ("gallery", "street")
 W, H = 160, 90
-
-
-def bpy_python() -> str:
-    exe = os.environ.get("USDIES_BPY_PYTHON") or str(ROOT / ".venv-bpy" / "bin" / "python")
-    ok = Path(exe).is_file() and subprocess.run(
-        [exe, "-c", "import bpy"], capture_output=True, timeout=300).returncode == 0
-    if not ok:
-        msg = f"no Python with bpy at {exe} (make bpy builds .venv-bpy)"
-        if os.environ.get("CI"):
-            pytest.fail(msg + " (CI is set: the Blender test must run)")
-        pytest.skip(msg)
-    return exe
 
 
 def _variant(tmp: Path) -> Path:
@@ -118,7 +107,7 @@ def processed(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _render(tmp: Path, name: str, *extra: str) -> tuple[Any, dict[str, Any], float]:
-    exe = bpy_python()
+    exe = bpy_python("the Blender test")
     tag = "-".join([name, *(e.strip("-") for e in extra)])
     out = tmp / f"{tag}.npz"
     t0 = time.perf_counter()
@@ -351,7 +340,7 @@ def test_colour_temperature_and_exposure_come_through(cycles, reference, process
 def test_cli_writes_a_blend_with_the_photometry(processed: Path) -> None:
     from usdies.cli import main
 
-    exe = bpy_python()
+    exe = bpy_python("the Blender test")
     out = processed / "cli" / "gallery.blend"
     code = main(["blender", str(processed / "out" / "gallery.usda"), "-o", str(out),
                  "--bpy", exe])

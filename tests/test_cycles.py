@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
+from bpy_support import bpy_python
 from corpus import CORPUS, ROOT, require_corpus
 from pxr import Sdf, Usd
 
@@ -42,18 +41,6 @@ PROFILES = {
 }
 LUMENS_PER_WATT = 177.83  # Cycles' constant: W/sr x 177.83 = cd
 HEIGHT, HALF, RES = 2.0, 8.0, 96
-
-
-def bpy_python() -> str:
-    exe = os.environ.get("USDIES_BPY_PYTHON") or str(ROOT / ".venv-bpy" / "bin" / "python")
-    ok = Path(exe).is_file() and subprocess.run(
-        [exe, "-c", "import bpy"], capture_output=True, timeout=300).returncode == 0
-    if not ok:
-        msg = f"no Python with bpy at {exe} (make bpy builds .venv-bpy)"
-        if os.environ.get("CI"):
-            pytest.fail(msg + " (CI is set: the Cycles test must run)")
-        pytest.skip(msg)
-    return exe
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +69,7 @@ def processed(tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-unty
 
 @pytest.mark.parametrize("what", list(PROFILES))
 def test_cycles_renders_the_profile_usdies_means(processed, what: str) -> None:  # type: ignore[no-untyped-def]
-    exe = bpy_python()
+    exe = bpy_python("the Cycles test")
     tmp, lights, stage = processed
     path, source_file = lights[what]
     prim = stage.GetPrimAtPath(path)

@@ -80,6 +80,7 @@ import tempfile
 import time
 
 import numpy as np
+from cycles_settings import exact_render
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -118,56 +119,9 @@ def build_scene(a: argparse.Namespace):  # returns (bpy Scene, IES path or None)
     scene = bpy.context.scene
     scene.world = None
 
-    # -- render settings
-    r = scene.render
-    r.engine = "CYCLES"
-    r.resolution_x = r.resolution_y = a.res
-    r.resolution_percentage = 100
-    r.pixel_aspect_x = r.pixel_aspect_y = 1.0
-    r.film_transparent = False
-    r.threads_mode = "FIXED"
-    r.threads = a.threads
-    r.use_persistent_data = False
-    c = scene.cycles
-    c.device = "CPU"
-    c.samples = a.samples
-    c.use_adaptive_sampling = False
-    c.seed = a.seed
-    c.use_animated_seed = False
-    c.use_denoising = False
-    c.max_bounces = 0
-    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 0
-    c.volume_bounces = c.transparent_max_bounces = 0
-    c.use_light_tree = False
-    c.light_sampling_threshold = 0.0
-    c.sample_clamp_direct = 0.0
-    c.sample_clamp_indirect = 0.0
-    c.film_exposure = 1.0
-    c.use_guiding = False
-    if a.filter == "point":
-        c.pixel_filter_type = "BLACKMAN_HARRIS"
-        c.filter_width = 0.01
-    else:
-        c.pixel_filter_type = "BOX"
-        c.filter_width = 1.0
-
-    # -- colour: raw scene-linear float output
-    vs = scene.view_settings
-    for name in ("Standard", "Raw"):
-        try:
-            vs.view_transform = name
-            break
-        except TypeError:
-            continue
-    vs.look = "None"
-    vs.exposure = 0.0
-    vs.gamma = 1.0
-    vs.use_curve_mapping = False
-    im = r.image_settings
-    im.file_format = "OPEN_EXR"
-    im.color_depth = "32"
-    im.color_mode = "RGB"
-    im.exr_codec = "ZIP"
+    # -- render settings: exact direct irradiance, raw float output (cycles_settings.py)
+    exact_render(scene, width=a.res, height=a.res, threads=a.threads, samples=a.samples,
+                 seed=a.seed, pixel=a.filter)
 
     # -- floor
     s = a.half_size

@@ -52,6 +52,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from cycles_settings import exact_render
 
 LUMENS_PER_WATT = 177.83
 Y709 = np.array([0.2126, 0.7152, 0.0722])
@@ -112,45 +113,7 @@ def display_colour(mesh) -> tuple[float, float, float]:
 
 
 def settings(bpy, scene, w: int, h: int, threads: int, samples: int = 1) -> None:
-    scene.world = None
-    r = scene.render
-    r.engine = "CYCLES"
-    r.resolution_x, r.resolution_y = w, h
-    r.resolution_percentage = 100
-    r.pixel_aspect_x = r.pixel_aspect_y = 1.0
-    r.film_transparent = False
-    r.threads_mode = "FIXED"
-    r.threads = threads
-    r.use_persistent_data = False
-    c = scene.cycles
-    c.device = "CPU"
-    c.samples = samples
-    c.use_adaptive_sampling = False
-    c.seed = 0
-    c.use_animated_seed = False
-    c.use_denoising = False
-    c.max_bounces = 0
-    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 0
-    c.volume_bounces = c.transparent_max_bounces = 0
-    c.use_light_tree = False
-    c.light_sampling_threshold = 0.0
-    c.sample_clamp_direct = 0.0
-    c.sample_clamp_indirect = 0.0
-    c.film_exposure = 1.0
-    c.use_guiding = False
-    c.pixel_filter_type = "BLACKMAN_HARRIS"
-    c.filter_width = 0.01
-    vs = scene.view_settings
-    vs.view_transform = "Standard"
-    vs.look = "None"
-    vs.exposure = 0.0
-    vs.gamma = 1.0
-    vs.use_curve_mapping = False
-    im = r.image_settings
-    im.file_format = "OPEN_EXR"
-    im.color_depth = "32"
-    im.color_mode = "RGB"
-    im.exr_codec = "ZIP"
+    exact_render(scene, width=w, height=h, threads=threads, samples=samples)
 
 
 def render_rgb(bpy, scene, path: str) -> np.ndarray:
