@@ -71,3 +71,19 @@ def direct_light_only(scene: Any, *, samples: int, seed: int = 0, pixel: str = "
     else:
         c.pixel_filter_type = "BOX"
         c.filter_width = 1.0
+
+
+def white_lambert(bpy: Any, name: str = "usdies_white_lambert") -> tuple[Any, Any]:
+    """A material of albedo exactly 1 (Diffuse BSDF, colour (1, 1, 1), roughness 0: Lambert,
+    not Oren-Nayar) for Cycles, and its BSDF node."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True  # needed before Blender 6; harmless (deprecation warning) in 5.x
+    nt = mat.node_tree
+    nt.nodes.clear()
+    bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    bsdf.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    bsdf.inputs["Roughness"].default_value = 0.0
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    out.target = "CYCLES"
+    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+    return mat, bsdf

@@ -80,7 +80,7 @@ import tempfile
 import time
 
 import numpy as np
-from cycles_settings import exact_render
+from cycles_settings import exact_render, white_lambert
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -130,16 +130,7 @@ def build_scene(a: argparse.Namespace):  # returns (bpy Scene, IES path or None)
     mesh.update()
     floor = bpy.data.objects.new("floor", mesh)
     scene.collection.objects.link(floor)
-    mat = bpy.data.materials.new("white_lambert")
-    mat.use_nodes = True  # needed before Blender 6; harmless (deprecation warning) in 5.x
-    nt = mat.node_tree
-    nt.nodes.clear()
-    bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
-    bsdf.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    bsdf.inputs["Roughness"].default_value = 0.0
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    out.target = "CYCLES"
-    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
+    mat, _bsdf = white_lambert(bpy, "white_lambert")
     mesh.materials.append(mat)
 
     # -- light

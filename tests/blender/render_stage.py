@@ -52,7 +52,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from cycles_settings import exact_render
+from cycles_settings import exact_render, white_lambert
 
 LUMENS_PER_WATT = 177.83
 Y709 = np.array([0.2126, 0.7152, 0.0722])
@@ -89,17 +89,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def white_material(bpy):
-    mat = bpy.data.materials.new("usdies_white_lambert")
-    mat.use_nodes = True
-    nt = mat.node_tree
-    nt.nodes.clear()
-    bsdf = nt.nodes.new("ShaderNodeBsdfDiffuse")
-    bsdf.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
-    bsdf.inputs["Roughness"].default_value = 0.0
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
-    out.target = "CYCLES"
-    nt.links.new(bsdf.outputs["BSDF"], out.inputs["Surface"])
-    return mat, bsdf
+    return white_lambert(bpy)
 
 
 def display_colour(mesh) -> tuple[float, float, float]:
