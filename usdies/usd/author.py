@@ -23,7 +23,7 @@ from .controls import SHAPING_NEUTRAL
 from .results import LightResult, Timeline
 from .schema import BAKED
 
-__all__ = ["export_if_changed", "override_layer", "root_layer"]
+__all__ = ["export_if_changed", "override_layer", "root_layer", "wrapper_layer"]
 
 HASH = BAKED["inputs_hash"]
 _TYPES = {"texture": "Asset", "layout": "Token", "inputs_hash": "String", "target": "Token"}
@@ -77,17 +77,22 @@ def _author(layer: Any, path: str, timeline: Timeline) -> None:
 
 
 def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
-                   source_name: str) -> Any:
+                   source_name: str, retarget: dict[str, Any] | None = None) -> Any:
     """An anonymous layer with every light's results: `lights` are (spec path, timeline,
     instances above the light); the spec path may hold variant selections
     (``/Set{look=warm}Lamp``: the results go inside that variant). Lights sharing one
-    timeline object share one template spec."""
+    timeline object share one template spec. `retarget`: instance path -> the Sdf.Reference
+    (to a wrapper of its asset) that replaces its references, keeping it instanced."""
     from pxr import Sdf
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
     with Sdf.ChangeBlock():
         for path in sorted({i for _p, _r, instances in lights for i in instances}):
             Sdf.CreatePrimInLayer(layer, Sdf.Path(path)).instanceable = False
+        for path, reference in sorted((retarget or {}).items()):
+            # an explicit list in this stronger layer replaces the input's references
+            Sdf.CreatePrimInLayer(layer, Sdf.Path(path)).referenceList.explicitItems = \
+                [reference]
         templates = Sdf.Layer.CreateAnonymous(".usda")
         made: dict[int, str] = {}
         parents: set[str] = set()
@@ -106,6 +111,28 @@ def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
                 Sdf.CopySpec(templates, made[id(result)], layer, spec_path)
     layer.documentation = (f"Photometric results baked by usdies {__version__} from "
                            f"{source_name}. Generated: do not edit.")
+    return layer
+
+
+def wrapper_layer(asset: str, prim_path: str, lights: Sequence[tuple[str, Timeline]],
+                  folder: str) -> Any:
+    """A layer that stands in for `asset`'s `prim_path` with the results of the lights under
+    it: an ``over`` at that path referencing the asset, and each light's results at its path
+    relative to it (time samples in the asset's own time). Written in `folder`, beside the
+    override layer, so that the results' asset paths hold as they are."""
+    from pxr import Sdf
+
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    with Sdf.ChangeBlock():
+        top = Sdf.CreatePrimInLayer(layer, Sdf.Path(prim_path))
+        top.specifier = Sdf.SpecifierOver
+        top.referenceList.explicitItems = [Sdf.Reference(relative_asset(asset, folder),
+                                                         prim_path)]
+        for rel, timeline in lights:
+            _author(layer, str(Sdf.Path(prim_path).AppendPath(Sdf.Path(rel))), timeline)
+    layer.documentation = (f"usdies: {asset} ({prim_path}) with the photometric results of "
+                           "its lights, for its instances to reference. Generated: do not "
+                           "edit.")
     return layer
 
 

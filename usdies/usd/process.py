@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 from ..errors import UsdiesError
 from . import schema
 from .assets import allowed_roots
-from .author import export_if_changed, override_layer, root_layer
+from .author import export_if_changed, override_layer, root_layer, wrapper_layer
 from .controls import (
     LightError,
     LightSettings,
@@ -37,6 +37,7 @@ from .controls import (
     read_timeline,
     stage_is_animated,
 )
+from .instances import InstanceRef, instance_ref, wrapper_name
 from .interop import DEFAULT_TARGET, TARGETS
 from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
@@ -91,6 +92,12 @@ class StageReport:
     variant_switches: int = 0
     """Variant selections switched to read lights in every variant (each recomposes only the
     switched prim's subtree)."""
+    instances_kept: int = 0
+    """Instances holding photometric lights that stay instanced (through a wrapper of their
+    asset that carries the results)."""
+    instances_deinstanced: int = 0
+    """Instances made non-instanceable to author their lights' results (their results differ
+    from the other instances' of the same asset, or they are nested or made otherwise)."""
 
     @property
     def ok(self) -> bool:
@@ -190,6 +197,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     lights: list[tuple[str, Timeline, tuple[str, ...]]] = []
     distinct: set[tuple[str, str, float]] = set()
     seen: dict[int, list[str]] = {}
+    instanced: dict[str, list[tuple[LightRecord, Timeline]]] = {}
     for rec in records:
         path, key = rec.spec_path, rec.key
         if key not in timelines:
@@ -204,7 +212,10 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             seen[id(timeline)] = list(dict.fromkeys(w for r in results for w in r.warnings))
             distinct.update((r.profile_sha256, key.default.layout, key.default.tolerance)
                             for r in results)
-        lights.append((path, timeline, rec.instances))
+        if rec.instance is not None:
+            instanced.setdefault(rec.instance.instance, []).append((rec, timeline))
+        else:
+            lights.append((path, timeline, rec.instances))
         warnings = list(seen[id(timeline)])
         if rec.intensity_samples:
             warnings.append(f"inputs:intensity is animated in the input "
@@ -217,9 +228,17 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             animated=list(timeline.animated), samples=len(timeline.samples)))
     report.profiles_baked = store.baked - before
     report.profiles_distinct = len(distinct)
-    layer = override_layer(lights, os.path.basename(stage_path))
+    wrappers, retarget, deinstanced = _plan_instances(instanced, outdir)
+    for recs in deinstanced.values():
+        lights.extend((rec.spec_path, timeline, rec.instances) for rec, timeline in recs)
+    report.instances_kept = len(retarget)
+    report.instances_deinstanced = len(deinstanced) + len(
+        {i for _p, _t, inst in lights for i in inst} - set(deinstanced))
+    layer = override_layer(lights, os.path.basename(stage_path), retarget)
     root = root_layer(stage.GetRootLayer(), stage_path, photo_out, outdir)
     try:
+        for name, wrapper in wrappers.items():
+            export_if_changed(wrapper, os.path.join(outdir, name))
         export_if_changed(layer, photo_out)
         export_if_changed(root, root_out)
     except OSError as exc:
@@ -243,7 +262,10 @@ class LightRecord(NamedTuple):
     intensity_samples: int
     """Time samples of the input's own inputs:intensity (replaced by the results)."""
     instances: tuple[str, ...]
-    """The instances above it (it is an instance proxy): made non-instanceable."""
+    """The instances above it (it is an instance proxy): made non-instanceable unless it
+    stays instanced through a wrapper of its asset (`instance`)."""
+    instance: InstanceRef | None = None
+    """The one instance and reference it lives in, when it may stay instanced."""
 
 
 def _is_light(prim: Any) -> bool:
@@ -266,7 +288,8 @@ def _record(prim: Any, selections: tuple[Selection, ...], timed: bool,
                 instances.append(variant_path(str(p.GetPath()), selections))
             p = p.GetParent()
     return LightRecord(variant_path(str(prim.GetPath()), selections), key,
-                       intensity.GetNumTimeSamples() if intensity else 0, tuple(instances))
+                       intensity.GetNumTimeSamples() if intensity else 0, tuple(instances),
+                       instance_ref(prim) if instances and not selections else None)
 
 
 def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
@@ -281,7 +304,8 @@ def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
     roots: list[str] = []
     it = iter(Usd.PrimRange.Stage(stage, predicate))
     for prim in it:
-        if light_variant_sets(prim):
+        # (inside an instance nothing can be overridden, variants included)
+        if not prim.IsInstance() and not prim.IsInstanceProxy() and light_variant_sets(prim):
             roots.append(str(prim.GetPath()))
             it.PruneChildren()   # read below, once per variant (the prim itself included)
             continue
@@ -294,6 +318,44 @@ def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
 
     switches = sum(walk_variants(stage, stage.GetPrimAtPath(p), visit) for p in roots)
     return records, switches
+
+
+def _plan_instances(instanced: dict[str, list[tuple[LightRecord, Timeline]]], outdir: str
+                    ) -> tuple[dict[str, Any], dict[str, Any],
+                               dict[str, list[tuple[LightRecord, Timeline]]]]:
+    """Which instances keep their instancing: per referenced asset prim, the instances whose
+    lights have the most common results (in the asset's own time) share one wrapper; the
+    others are de-instanced. Returns (wrapper file name -> layer, instance path ->
+    the Sdf.Reference to author on it, de-instanced instance path -> its lights)."""
+    from collections import Counter
+
+    from pxr import Sdf
+
+    by_asset: dict[tuple[str, str], dict[str, tuple[Any, ...]]] = {}
+    for inst, recs in instanced.items():
+        ref = recs[0][0].instance
+        assert ref is not None
+        content = tuple(sorted(
+            (rec.instance.relative, Timeline(tl.default, tuple(
+                (rec.instance.to_asset_time(t), r) for t, r in tl.samples), tl.animated))
+            for rec, tl in recs if rec.instance is not None))
+        by_asset.setdefault((ref.asset, ref.prim_path), {})[inst] = content
+    wrappers: dict[str, Any] = {}
+    retarget: dict[str, Any] = {}
+    deinstanced: dict[str, list[tuple[LightRecord, Timeline]]] = {}
+    for (asset, prim_path), contents in by_asset.items():
+        common, _n = Counter(contents.values()).most_common(1)[0]
+        name = wrapper_name(asset, prim_path, list(common))
+        wrappers[name] = wrapper_layer(asset, prim_path, list(common), outdir)
+        for inst, content in contents.items():
+            if content == common:
+                ref = instanced[inst][0][0].instance
+                assert ref is not None
+                retarget[inst] = Sdf.Reference(f"./{name}", prim_path,
+                                               Sdf.LayerOffset(ref.offset, ref.scale))
+            else:
+                deinstanced[inst] = instanced[inst]
+    return wrappers, retarget, deinstanced
 
 
 class LightKey(NamedTuple):

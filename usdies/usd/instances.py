@@ -1,0 +1,92 @@
+"""Instances: lights inside instanceable prims stay instanced where their results agree.
+
+A light inside an instance is an instance proxy: it cannot be overridden at its proxy path.
+Making every instance non-instanceable (to author the results on each light) would undo the
+instancing a DCC set up. Instead, for instances that bring their contents in through one
+reference to an asset on disk, the processor writes a *wrapper* of that asset, once: a layer
+holding an ``over`` of the referenced prim that references the asset and carries the results
+of the lights inside it (their time samples in the asset's own time), and retargets each such
+instance's reference to the wrapper, with the instance's own layer offset. All the instances
+then share one prototype again, and keep it.
+
+Instances of one asset whose results differ (another variant selection on the instance, a
+different time offset of an animated rig) cannot share the wrapper: the most common results
+get it, and the other instances are made non-instanceable and get results on their lights,
+as do lights in nested instances or instances made otherwise (several references, payloads).
+The report counts both.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any, NamedTuple
+
+__all__ = ["InstanceRef", "instance_ref", "wrapper_name"]
+
+
+class InstanceRef(NamedTuple):
+    """How a light inside an instance reaches its asset."""
+
+    instance: str
+    """The instance prim's path."""
+    relative: str
+    """The light's path relative to the instance (``Lamp/Bulb``)."""
+    asset: str
+    """The real path of the asset layer the instance references."""
+    prim_path: str
+    """The prim of that layer it references."""
+    offset: float
+    """The reference's time offset to the stage (stage time = offset + scale x asset time)."""
+    scale: float
+    """The reference's time scale to the stage."""
+
+    def to_asset_time(self, t: float) -> float:
+        """A stage time as the asset's own time."""
+        return (t - self.offset) / self.scale
+
+
+def instance_ref(prim: Any) -> InstanceRef | None:
+    """The single instance a light (an instance proxy) lives in and the one reference that
+    instance is made of; None when the light is in nested instances or its instance is made
+    otherwise (several or no references, payloads, an asset not on disk)."""
+    from pxr import Usd
+
+    if not prim.IsInstanceProxy():
+        return None
+    instances = []
+    p = prim.GetParent()
+    while p and not p.IsPseudoRoot():
+        if p.IsInstance():
+            instances.append(p)
+        p = p.GetParent()
+    if len(instances) != 1:
+        return None
+    inst = instances[0]
+    if inst.HasAuthoredPayloads():
+        return None
+    arcs = Usd.PrimCompositionQuery.GetDirectReferences(inst).GetCompositionArcs()
+    if len(arcs) != 1:
+        return None
+    arc = arcs[0]
+    layer = arc.GetTargetLayer()
+    if layer is None or not layer.realPath or layer.anonymous:
+        return None
+    offset = arc.GetTargetNode().mapToRoot.Evaluate().timeOffset
+    if offset.scale == 0:
+        return None
+    rel = prim.GetPath().MakeRelativePath(inst.GetPath())
+    return InstanceRef(str(inst.GetPath()), str(rel), str(layer.realPath),
+                       str(arc.GetTargetPrimPath()), float(offset.offset), float(offset.scale))
+
+
+def wrapper_name(asset: str, prim_path: str, content: list[tuple[str, Any]]) -> str:
+    """A content-addressed file name for the wrapper of `asset`'s `prim_path` holding the
+    results `content` ((relative light path, timeline in asset time))."""
+    import os
+
+    key = json.dumps({"asset": asset, "prim": prim_path, "lights": [
+        [rel, tl.default.inputs_hash, [[t, r.inputs_hash] for t, r in tl.samples]]
+        for rel, tl in content]}, sort_keys=True)
+    stem = os.path.splitext(os.path.basename(asset))[0]
+    return f"{stem}.{hashlib.sha256(key.encode()).hexdigest()[:12]}.photometric.usda"
