@@ -154,13 +154,22 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     if args.report:
         from ._atomic import atomic_write_bytes
 
+        layers = {layer for r in reports for layer in r.layers}
+        layers |= {os.path.realpath(s) for s in args.stages}
+        if os.path.realpath(args.report) in layers:
+            print(f"error: {args.report}: is a layer of an input stage; the report is never "
+                  "written over an input (choose another path)", file=err)
+            return 1
+
         doc = {"ok": all(r.ok for r in reports), "output": args.output,
                "stages": [r.to_json() for r in reports],
                "lights": sum(len(r.lights) for r in reports),
                "profiles_baked": sum(r.profiles_baked for r in reports),
                "errors": sum((len(r.to_json()["errors"]) + (1 if r.error else 0))
                              for r in reports)}
-        atomic_write_bytes(args.report, (json.dumps(doc, indent=2) + "\n").encode())
+        # strict JSON: no NaN or Infinity (nothing non-finite reaches a report)
+        atomic_write_bytes(args.report,
+                           (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode())
     return 0 if all(r.ok for r in reports) else 1
 
 

@@ -10,20 +10,25 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from typing import Any, NamedTuple
 
 from .._version import __version__
 from ..errors import UsdiesError
 from . import schema as F
 
-__all__ = ["CONTROL_ATTRIBUTES", "SHAPING_NEUTRAL", "LightError", "LightSettings",
-           "check_controls", "control_times", "inputs_hash", "read_light", "read_timeline",
-           "stage_is_animated"]
+__all__ = ["CONTROL_ATTRIBUTES", "NO_PROFILE_TYPES", "SHAPING_NEUTRAL", "LightError",
+           "LightSettings", "check_controls", "color_space_of", "control_times", "inputs_hash",
+           "read_light", "read_timeline", "stage_is_animated"]
 
 CONTROL_ATTRIBUTES = (F.FILE, F.MODE, F.DESIRED_FLUX, F.MULTIPLIER, F.TILT, "inputs:exposure",
                       "inputs:color", "inputs:enableColorTemperature", "inputs:colorTemperature")
 """The attributes a light's results depend on that a DCC may animate: each is read at every
 time it is authored at (the bake settings are read at the default time)."""
+
+NO_PROFILE_TYPES = ("DistantLight", "DomeLight", "DomeLight_1", "PortalLight")
+"""Light types a photometric profile means nothing on: they have no position to measure
+candela from (a distant light is a direction, a dome an environment)."""
 
 SHAPING_NEUTRAL = {
     "inputs:shaping:cone:angle": 180.0,
@@ -73,6 +78,9 @@ class LightSettings(NamedTuple):
     value): the profile is the distribution, so the processor neutralises them."""
     color_temperature: float | None = None
     """inputs:colorTemperature, kelvin, when inputs:enableColorTemperature is on, else None."""
+    problems: tuple[str, ...] = ()
+    """Controls authored with a wrong type or out of range (prim-level messages naming the
+    attribute, what was found and what is expected): the light is not processed."""
 
     def emitted_color(self) -> tuple[float, float, float]:
         """inputs:color times the blackbody colour of the colour temperature (UsdLux's own,
@@ -181,61 +189,133 @@ def read_timeline(prim: Any, memo: dict[Any, LightSettings] | None = None
 
 def _color_space(prim: Any, values: dict[str, Any]) -> str:
     """The colour space the light's colour is in (UsdLux's default where it cannot matter)."""
-    import contextlib
-
-    from pxr import Usd
-
-    space = "lin_rec709_scene"
     c = values.get("inputs:color")
     if (c is not None and tuple(c) != (1.0, 1.0, 1.0)) \
             or values.get("inputs:enableColorTemperature") \
             or prim.GetAttribute("inputs:color").GetNumTimeSamples():
         # (white has luminance 1 in every scene-linear space)
-        # older USD without the colour-space API: UsdLux's default
-        with contextlib.suppress(Exception):
-            space = str(Usd.ColorSpaceAPI.ComputeColorSpaceName(prim)) or space
-    return space
+        return color_space_of(prim)
+    return "lin_rec709_scene"
+
+
+def color_space_of(prim: Any) -> str:
+    """The colour space of a light's inputs:color: the attribute's own colorSpace metadata
+    (USD 24.x), else the prim's or an ancestor's ColorSpaceAPI (USD 25+; USD 26 asks for a
+    cache), else UsdLux's default, lin_rec709_scene."""
+    from pxr import Usd
+
+    attr = prim.GetAttribute("inputs:color")
+    if attr and attr.HasColorSpace():
+        return str(attr.GetColorSpace())
+    api = getattr(Usd, "ColorSpaceAPI", None)
+    if api is None:
+        return "lin_rec709_scene"
+    target = attr if attr else prim
+    try:
+        name = api.ComputeColorSpaceName(target, Usd.ColorSpaceHashCache())
+    except (TypeError, AttributeError):   # USD 25: no cache argument
+        name = api.ComputeColorSpaceName(prim)
+    return str(name) or "lin_rec709_scene"
+
+
+def _number(problems: list[str], name: str, value: Any, default: float, *,
+            minimum: float | None = None, above: float | None = None) -> float:
+    """A control's number, or `default` with a problem recorded: a wrong type (a string, an
+    array, a bool) or a value that is not finite or out of its range."""
+    if value is None:
+        return default
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        problems.append(f"{name} is {_describe(value)}; expected a number")
+        return default
+    v = float(value)
+    if not math.isfinite(v):
+        problems.append(f"{name} is {v}; expected a finite number")
+        return default
+    if minimum is not None and v < minimum:
+        problems.append(f"{name} is {v:g}; expected a number >= {minimum:g}")
+        return default
+    if above is not None and not v > above:
+        problems.append(f"{name} is {v:g}; expected a number > {above:g}")
+        return default
+    return v
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return f"{type(value).__name__} {text[:60]}{'...' if len(text) > 60 else ''}"
 
 
 def _settings(prim: Any, values: dict[str, Any], space: str) -> LightSettings:
-    """Settings from attribute values (name -> value; missing: the schema's fallback)."""
-    from pxr import UsdLux
+    """Settings from attribute values (name -> value; missing: the schema's fallback). A value
+    of the wrong type or out of range becomes a problem of the settings (check_controls
+    raises it for the light), never an exception that would lose the stage's other lights."""
+    from pxr import Sdf, UsdLux
+
+    problems: list[str] = []
 
     def get(name: str, default: Any) -> Any:
         v = values.get(name)
         return default if v is None else v
 
     asset = get(F.FILE, None)
+    if asset is not None and not isinstance(asset, Sdf.AssetPath):
+        problems.append(f"{F.FILE} is {_describe(asset)}; expected an asset path (@...@)")
+        asset = None
     file = asset.path if asset is not None and asset.path else None
     resolved = asset.resolvedPath if asset is not None and asset.resolvedPath else None
     c = get("inputs:color", None)
-    color = (1.0, 1.0, 1.0) if c is None else (float(c[0]), float(c[1]), float(c[2]))
-    desired = get(F.DESIRED_FLUX, None)
+    try:
+        color = (1.0, 1.0, 1.0) if c is None else (float(c[0]), float(c[1]), float(c[2]))
+        if not all(math.isfinite(x) and x >= 0 for x in color):
+            problems.append(f"inputs:color is {color}; expected three finite numbers >= 0")
+            color = (1.0, 1.0, 1.0)
+    except (TypeError, ValueError, IndexError):
+        problems.append(f"inputs:color is {_describe(c)}; expected a colour (three numbers)")
+        color = (1.0, 1.0, 1.0)
+    desired_raw = get(F.DESIRED_FLUX, None)
+    desired = None if desired_raw is None else _number(problems, F.DESIRED_FLUX, desired_raw,
+                                                       0.0, minimum=0.0)
+    mode, layout = get(F.MODE, F.DEFAULT_MODE), get(F.BAKE_LAYOUT, F.DEFAULT_LAYOUT)
+    for name, token in ((F.MODE, mode), (F.BAKE_LAYOUT, layout)):
+        if not isinstance(token, str):
+            problems.append(f"{name} is {_describe(token)}; expected a token")
     shaping = []
     for name, neutral in SHAPING_NEUTRAL.items():
         v = values.get(name)
         if isinstance(v, (int, float)) and not isinstance(v, bool) and float(v) != neutral \
                 and not (name.endswith("cone:angle") and float(v) >= 180.0):
             shaping.append((name, float(v)))
+    enable = get("inputs:enableColorTemperature", False)
     return LightSettings(
         prim_type=str(prim.GetTypeName()), is_light=bool(prim.HasAPI(UsdLux.LightAPI)),
-        file=file, resolved=resolved, mode=str(get(F.MODE, F.DEFAULT_MODE)),
-        desired_flux=None if desired is None else float(desired),
-        multiplier=float(get(F.MULTIPLIER, F.DEFAULT_MULTIPLIER)),
-        tilt=float(get(F.TILT, F.DEFAULT_TILT)),
-        layout=str(get(F.BAKE_LAYOUT, F.DEFAULT_LAYOUT)),
-        tolerance=float(get(F.BAKE_TOLERANCE, F.DEFAULT_TOLERANCE)),
-        color=color, exposure=float(get("inputs:exposure", 0.0)), color_space=space,
-        shaping=tuple(shaping),
-        color_temperature=float(get("inputs:colorTemperature", 6500.0))
-        if bool(get("inputs:enableColorTemperature", False)) else None)
+        file=file, resolved=resolved, mode=str(mode), desired_flux=desired,
+        multiplier=_number(problems, F.MULTIPLIER, values.get(F.MULTIPLIER),
+                           F.DEFAULT_MULTIPLIER, minimum=0.0),
+        tilt=_number(problems, F.TILT, values.get(F.TILT), F.DEFAULT_TILT),
+        layout=str(layout),
+        tolerance=_number(problems, F.BAKE_TOLERANCE, values.get(F.BAKE_TOLERANCE),
+                          F.DEFAULT_TOLERANCE, above=0.0),
+        color=color,
+        exposure=_number(problems, "inputs:exposure", values.get("inputs:exposure"), 0.0,
+                         minimum=-1000.0),
+        color_space=space, shaping=tuple(shaping),
+        color_temperature=_number(problems, "inputs:colorTemperature",
+                                  values.get("inputs:colorTemperature"), 6500.0, above=0.0)
+        if enable is True else None,
+        problems=tuple(problems))
 
 
 def check_controls(s: LightSettings) -> None:
     """Raise :class:`LightError` for controls that cannot be processed."""
+    if s.problems:
+        raise LightError("; ".join(s.problems), s.file)
     if not s.is_light:
         raise LightError(f"{F.API_NAME} is applied to a {s.prim_type or 'typeless'} prim; it "
                          "applies only to lights (LightAPI)", s.file, names_file=False)
+    if s.prim_type in NO_PROFILE_TYPES:
+        raise LightError(f"{F.API_NAME} is applied to a {s.prim_type}, which has no position to "
+                         "emit a measured distribution from; apply it to a sphere, disk, rect "
+                         "or cylinder light", s.file, names_file=False)
     if s.file is None:
         raise LightError(f"{F.FILE} is not authored", names_file=False)
     if s.resolved is None:

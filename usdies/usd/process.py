@@ -89,6 +89,8 @@ class StageReport:
     """A stage-level error that stopped processing (cannot open, cannot write), or None."""
     problems: list[str] = field(default_factory=list)
     """Stage-level problems that did not stop it (e.g. references that do not resolve)."""
+    layers: list[str] = field(default_factory=list)
+    """Real paths of every layer the input stage uses (the run never writes over one)."""
     variant_switches: int = 0
     """Variant selections switched to read lights in every variant (each recomposes only the
     switched prim's subtree)."""
@@ -117,16 +119,37 @@ class StageReport:
         return d
 
 
-def _output_names(stage_path: str, outdir: str) -> tuple[str, str]:
+_BAD_NAME_CHARACTERS = set('@[]<>{}"|?*') | {chr(c) for c in range(32)} | {chr(127)}
+"""Characters that an output layer's name cannot hold: asset-path and package-path syntax
+(@, [ ]), variant syntax, shell wildcards, and control characters such as a newline."""
+
+
+def output_names(stage_path: str, outdir: str) -> tuple[str, str]:
+    """The root layer and the override layer written for a stage: the input's whole name with
+    its USD suffix replaced (``shot010.v002.usdc`` -> ``shot010.v002.usda`` and
+    ``shot010.v002.photometric.usda``).
+
+    Raises:
+        UsdiesError: the name leaves nothing to call the output (``.usda``) or holds
+            characters a layer cannot be named with (a newline, ``@``, brackets...).
+    """
     base = os.path.basename(stage_path)
-    name = base.split(".")[0] if base.lower().endswith((".usd", ".usda", ".usdc", ".usdz")) \
-        else os.path.splitext(base)[0]
-    return os.path.join(outdir, f"{name}.usda"), os.path.join(outdir, f"{name}.photometric.usda")
+    stem, ext = os.path.splitext(base)
+    if ext.lower() not in (".usd", ".usda", ".usdc", ".usdz"):
+        stem = base if not ext else stem
+    bad = sorted(set(stem) & _BAD_NAME_CHARACTERS)
+    if not stem or stem.startswith(".") or bad:
+        what = (f"holds {', '.join(repr(c) for c in bad)}" if bad else
+                "leaves no name for the output once its suffix is taken off")
+        raise UsdiesError(f"{stage_path!r}: the stage's file name {what}; rename the stage "
+                          "(outputs are named after it)")
+    return os.path.join(outdir, f"{stem}.usda"), os.path.join(outdir, f"{stem}.photometric.usda")
 
 
 def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = None,
                   allow_roots: tuple[str, ...] = (),
-                  target: str = DEFAULT_TARGET) -> StageReport:
+                  target: str = DEFAULT_TARGET,
+                  batch_outputs: frozenset[str] = frozenset()) -> StageReport:
     """Process one stage into `outdir` (see the module notes). Never raises for bad input:
     problems are in the report.
 
@@ -135,6 +158,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             layers (a profile anywhere else is an error for its lights).
         target: the renderers the UsdLux inputs are authored for (a name of
             :data:`usdies.usd.interop.TARGETS`).
+        batch_outputs: real paths of the files the rest of the batch writes: a stage any of
+            whose layers is one of them (or one of its own outputs) is refused.
 
     Raises:
         UsdiesError: `target` is not a known target (a usage error, not bad input).
@@ -155,9 +180,18 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     if stage is None:
         report.error = f"{stage_path}: cannot open the stage"
         return report
-    root_out, photo_out = _output_names(stage_path, outdir)
-    if os.path.abspath(stage.GetRootLayer().realPath or "") in (root_out, photo_out):
-        report.error = f"{stage_path}: the output folder holds the input; choose another"
+    try:
+        root_out, photo_out = output_names(stage_path, outdir)
+    except UsdiesError as exc:
+        report.error = str(exc)
+        return report
+    report.layers = sorted({os.path.realpath(layer.realPath) for layer in stage.GetUsedLayers()
+                            if layer.realPath})
+    writes = {os.path.realpath(p) for p in (root_out, photo_out)} | set(batch_outputs)
+    clash = sorted(writes & set(report.layers))
+    if clash:   # real paths: an output folder or an input given through a symlink included
+        report.error = (f"{stage_path}: the run would write over {clash[0]}, a layer of the "
+                        "input; choose another output folder")
         return report
     for err in stage.GetCompositionErrors():
         report.problems.append(f"{stage_path}: {err}")
@@ -433,11 +467,12 @@ def _bake(s: LightSettings, store: TextureStore) -> str:
 _worker_stores: dict[str, TextureStore] = {}
 
 
-def _process_one(args: tuple[str, str, tuple[str, ...], str]) -> StageReport:
-    stage_path, outdir, roots, target = args
+def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str]]) -> StageReport:
+    stage_path, outdir, roots, target, outputs = args
     store = _worker_stores.setdefault(outdir, TextureStore(os.path.abspath(outdir)))
     try:
-        return process_stage(stage_path, outdir, store=store, allow_roots=roots, target=target)
+        return process_stage(stage_path, outdir, store=store, allow_roots=roots, target=target,
+                             batch_outputs=outputs)
     except Exception as exc:  # a bug or a USD crash in one stage must not lose the others
         return StageReport(stage=stage_path, output=None,
                            error=f"{stage_path}: internal error: {type(exc).__name__}: {exc}")
@@ -459,7 +494,30 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
     show = sys.stderr.isatty() if progress is None else progress
     if target not in TARGETS:
         raise UsdiesError(f"unknown target {target!r}; known targets: {', '.join(TARGETS)}")
-    work = [(s, outdir, tuple(allow_roots), target) for s in stages]
+    # every stage's outputs, planned before anything is written: two inputs that would write
+    # the same output are refused (both), and no stage may write over another's input
+    planned: dict[str, list[str]] = {}
+    refused: dict[str, str] = {}
+    for s in stages:
+        try:
+            for out in output_names(s, os.path.abspath(outdir)):
+                planned.setdefault(os.path.realpath(out), []).append(s)
+        except UsdiesError as exc:
+            refused[s] = str(exc)
+    for out, users in planned.items():
+        if len(users) > 1:
+            for s in users:
+                others = [u for u in users if u != s] or ["the same stage given twice"]
+                refused.setdefault(s, f"{s}: its output {out} would also be written for "
+                                      f"{', '.join(others)}; give the stages distinct names "
+                                      "(or process them into different folders)")
+    outputs = frozenset(planned)
+    for s in stages:
+        if s not in refused and os.path.realpath(s) in outputs:
+            refused[s] = (f"{s}: the run would write over this input (another stage's output "
+                          "is named after it); choose another output folder")
+    work = [(s, outdir, tuple(allow_roots), target, outputs) for s in stages
+            if s not in refused]
     bar = None
     if show:
         from tqdm import tqdm
@@ -484,4 +542,6 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
     if bar is not None:
         bar.close()
     _worker_stores.clear()
-    return reports
+    done = iter(reports)
+    return [StageReport(stage=s, output=None, error=refused[s]) if s in refused else next(done)
+            for s in stages]

@@ -116,6 +116,11 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
         mult = float(s.desired_flux) / flux  # type: ignore[arg-type]
     else:
         mult = s.multiplier
+    import math
+
+    if not all(math.isfinite(x) for x in (max_int, flux, mult, max_int * mult)):
+        raise LightError(f"the results overflow (multiplier {mult:g} x {max_int:g} cd); "
+                         "nothing non-finite is authored", s.file)
     folder = os.path.dirname(override_layer)
     try:
         rfile = store.renderer_file(sha, profile, s.tilt, target)

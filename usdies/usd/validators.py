@@ -17,7 +17,13 @@ from pxr import UsdLux, UsdValidation
 from ..errors import UsdiesError
 from . import schema as F
 from .assets import parse_profile, read_asset
-from .controls import SHAPING_NEUTRAL, control_times, inputs_hash, read_light
+from .controls import (
+    NO_PROFILE_TYPES,
+    SHAPING_NEUTRAL,
+    control_times,
+    inputs_hash,
+    read_light,
+)
 
 __all__ = ["PLUGIN", "VALIDATOR_NAMES", "validate_stage"]
 
@@ -103,6 +109,10 @@ def _applied_to_light(prim: Any, _time: Any = None) -> list[Any]:
         return [_error("NotALight", prim,
                        f"{prim.GetPath()}: {F.API_NAME} is applied to a "
                        f"{prim.GetTypeName() or 'typeless'} prim; it applies only to lights")]
+    if _photometric(prim) and str(prim.GetTypeName()) in NO_PROFILE_TYPES:
+        return [_error("NoPositionForAProfile", prim,
+                       f"{prim.GetPath()}: {F.API_NAME} is applied to a {prim.GetTypeName()}, "
+                       "which has no position to emit a measured distribution from")]
     return []
 
 

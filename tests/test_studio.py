@@ -1,0 +1,191 @@
+"""A studio's first day (issue 12, first part): output names, never writing over an input,
+colour spaces, light types a profile means nothing on, and badly typed or non-finite controls.
+Every case is built with plain pxr as a DCC would write it."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+from pxr import Gf, Sdf, Usd
+
+from usdies.cli import main
+from usdies.usd import schema as S
+from usdies.usd.interop import luminance
+from usdies.usd.process import process, process_stage
+from usdies.usd.validators import validate_stage
+
+ROOT = Path(__file__).resolve().parent.parent
+PROFILES = ROOT / "stages" / "profiles"
+vt = Sdf.ValueTypeNames
+
+
+def stage_file(path: Path, lights: dict[str, dict[str, tuple[Any, Any]]],
+               light_type: str = "SphereLight", colour_space: str | None = None) -> Path:
+    """A stage with /World (ColorSpaceAPI `colour_space` on it) and lights name -> {attr:
+    (Sdf type, value)}; photometric:file defaults to the spot profile beside the stage."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not (path.parent / "profiles").exists():
+        shutil.copytree(PROFILES, path.parent / "profiles")
+    layer = Sdf.Layer.CreateNew(str(path))
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+    layer.defaultPrim = "World"
+    if colour_space:
+        world.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["ColorSpaceAPI"]))
+        Sdf.AttributeSpec(world, "colorSpace:name", vt.Token,
+                          variability=Sdf.VariabilityUniform).default = colour_space
+    for name, attrs in lights.items():
+        spec = Sdf.PrimSpec(world, name, Sdf.SpecifierDef, attrs.pop("type", (None,
+                                                                              light_type))[1])
+        spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["PhotometricLightAPI"]))
+        attrs.setdefault("photometric:file", (vt.Asset, Sdf.AssetPath(
+            "./profiles/gallery_spot_15.ies")))
+        for attr, (type_name, value) in attrs.items():
+            Sdf.AttributeSpec(spec, attr, type_name).default = value
+    layer.Save()
+    return path
+
+
+# -- 1. output names ---------------------------------------------------------------------------
+def test_versioned_names_keep_their_whole_stem(tmp_path: Path) -> None:
+    a = stage_file(tmp_path / "shot010.v001.usda", {"L": {}})
+    b = stage_file(tmp_path / "shot010.v002.usda", {"L": {}})
+    reports = process([str(a), str(b)], str(tmp_path / "out"), progress=False)
+    assert [r.ok for r in reports] == [True, True]
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.usda")) == [
+        "shot010.v001.photometric.usda", "shot010.v001.usda",
+        "shot010.v002.photometric.usda", "shot010.v002.usda"]
+
+
+def test_two_inputs_that_would_write_one_output_are_both_refused(tmp_path: Path) -> None:
+    a = stage_file(tmp_path / "seq01" / "lighting.usda", {"L": {}})
+    b = stage_file(tmp_path / "seq02" / "lighting.usda", {"L": {}})
+    c = stage_file(tmp_path / "seq03" / "other.usda", {"L": {}})
+    out = tmp_path / "out"
+    status = main(["process", str(a), str(b), str(c), "-o", str(out), "-q", "--report",
+                   str(tmp_path / "report.json")])
+    assert status == 1
+    doc = json.loads((tmp_path / "report.json").read_text())
+    errors = {Path(s["stage"]).parent.name: s["error"] for s in doc["stages"]}
+    assert "would also be written for" in errors["seq01"] and "seq02" in errors["seq01"]
+    assert "would also be written for" in errors["seq02"]
+    assert errors["seq03"] is None and not (out / "lighting.usda").exists()
+
+
+@pytest.mark.parametrize("name", [".usda", "bad\nname.usda", "a@b.usda", "x[1].usda"])
+def test_a_name_no_layer_can_have_is_a_clear_error(tmp_path: Path, name: str) -> None:
+    good = stage_file(tmp_path / "good.usda", {"L": {}})
+    bad = tmp_path / name
+    shutil.copyfile(good, bad)
+    r_bad, r_good = process([str(bad), str(good)], str(tmp_path / "out"), progress=False)
+    assert r_good.ok and r_bad.error and "rename the stage" in r_bad.error
+    assert "internal error" not in r_bad.error
+
+
+# -- 2. never write over an input ---------------------------------------------------------------
+def test_an_output_folder_that_is_the_input_folder_through_a_symlink(tmp_path: Path) -> None:
+    src = stage_file(tmp_path / "shots" / "a.usda", {"L": {}})
+    # the processor's output of a.usda is a.usda: the input folder given as the output, via a
+    # symlink, must be refused by real path
+    os.symlink(tmp_path / "shots", tmp_path / "link")
+    before = src.read_bytes()
+    r = process_stage(str(src), str(tmp_path / "link"))
+    assert r.error and "write over" in r.error and src.read_bytes() == before
+    # and the input given through a symlink into the output folder
+    os.symlink(src, tmp_path / "alias.usda")
+    (r2,) = process([str(tmp_path / "shots" / "a.usda")], str(tmp_path / "shots"),
+                    progress=False)
+    assert r2.error and src.read_bytes() == before
+
+
+def test_a_report_pointed_at_an_input_stage_is_refused(tmp_path: Path) -> None:
+    src = stage_file(tmp_path / "a.usda", {"L": {}})
+    before = src.read_bytes()
+    assert main(["process", str(src), "-o", str(tmp_path / "out"), "-q", "--report",
+                 str(src)]) == 1
+    assert src.read_bytes() == before
+
+
+# -- 3. colour spaces ----------------------------------------------------------------------------
+def test_a_coloured_light_in_acescg_gets_the_acescg_luminance(tmp_path: Path) -> None:
+    colour = Gf.Vec3f(1.0, 0.4, 0.1)
+    src = stage_file(tmp_path / "a.usda", {"L": {"inputs:color": (vt.Color3f, colour)}},
+                     colour_space="lin_ap1_scene")
+    r = process_stage(str(src), str(tmp_path / "out"))
+    assert r.ok
+    out = Usd.Stage.Open(str(tmp_path / "out" / "a.usda"))
+    prim = out.GetPrimAtPath("/World/L")
+    y_ap1 = Gf.Vec3d(Gf.ColorSpace("lin_ap1_scene").GetRGBToXYZ().GetRow(1)) * Gf.Vec3d(colour)
+    assert prim.GetAttribute("inputs:intensity").Get() == pytest.approx(4.0 / y_ap1, rel=1e-5)
+    y_709 = luminance(tuple(colour))
+    assert abs(y_ap1 / y_709 - 1) > 0.03            # the difference that was lost before
+    # a change of the colour space makes the results stale
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    layer.GetAttributeAtPath("/World.colorSpace:name").default = "lin_rec709_scene"
+    layer.Save()
+    found = validate_stage(Usd.Stage.Open(str(tmp_path / "out" / "a.usda")), builtin=False)
+    assert [e.GetIdentifier().rsplit(".", 1)[-1] for e in found] == ["BakedResultsStale"]
+
+
+# -- 5. light types ------------------------------------------------------------------------------
+@pytest.mark.parametrize("light_type", ["DistantLight", "DomeLight"])
+def test_a_profile_on_a_distant_or_dome_light_is_refused(tmp_path: Path, light_type: str) -> None:
+    src = stage_file(tmp_path / "a.usda", {"Sun": {"type": (None, light_type)}, "Spot": {}})
+    r = process_stage(str(src), str(tmp_path / "out"))
+    status = {lr.path: lr for lr in r.lights}
+    assert status["/World/Spot"].status == "baked"
+    assert status["/World/Sun"].status == "error" and light_type in status["/World/Sun"].message
+    found = validate_stage(Usd.Stage.Open(str(src)), builtin=False)
+    assert "NoPositionForAProfile" in {e.GetIdentifier().rsplit(".", 1)[-1] for e in found}
+
+
+def test_cylinder_lights_are_processed_with_a_warning_for_the_intensity(tmp_path: Path) -> None:
+    src = stage_file(tmp_path / "a.usda", {"Tube": {"type": (None, "CylinderLight")}})
+    r = process_stage(str(src), str(tmp_path / "out"))
+    (lr,) = r.lights
+    assert lr.status == "baked" and any("inputs:intensity is not authored" in w
+                                        for w in lr.warnings)
+
+
+# -- 6. bad values on the light --------------------------------------------------------------------
+@pytest.mark.parametrize(("attr", "type_name", "value", "expected"), [
+    ("photometric:file", vt.Int, 3, "expected an asset path"),
+    ("photometric:file", vt.String, "./profiles/gallery_spot_15.ies", "expected an asset path"),
+    ("photometric:multiplier", vt.String, "2", "expected a number"),
+    ("photometric:multiplier", vt.FloatArray, [1.0, 2.0], "expected a number"),
+    ("photometric:multiplier", vt.Float, -8000.0, "expected a number >= 0"),
+    ("photometric:multiplier", vt.Float, float("nan"), "expected a finite number"),
+    ("photometric:multiplier", vt.Double, float("inf"), "expected a finite number"),
+    ("photometric:desiredFlux", vt.String, "800", "expected a number"),
+    ("photometric:bake:tolerance", vt.String, "fine", "expected a number"),
+])
+def test_a_badly_typed_or_non_finite_control_is_an_error_for_that_light_only(
+        tmp_path: Path, attr: str, type_name: Any, value: Any, expected: str) -> None:
+    bad: dict[str, tuple[Any, Any]] = {attr: (type_name, value)}
+    if attr == "photometric:desiredFlux":
+        bad["photometric:mode"] = (vt.Token, "mask")
+    src = stage_file(tmp_path / "a.usda", {"Bad": bad, "Good": {}})
+    status = main(["process", str(src), "-o", str(tmp_path / "out"), "-q", "--report",
+                   str(tmp_path / "report.json")])
+    assert status == 1
+    text = (tmp_path / "report.json").read_text()
+    doc = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict JSON: {c}"))
+    (stage,) = doc["stages"]
+    lights = {lr["path"]: lr for lr in stage["lights"]}
+    assert lights["/World/Good"]["status"] == "baked"
+    message = lights["/World/Bad"]["message"]
+    assert lights["/World/Bad"]["status"] == "error" and "/World/Bad" in message
+    assert attr in message and expected in message and "internal error" not in message
+    layer = Sdf.Layer.FindOrOpen(str(tmp_path / "out" / "a.photometric.usda"))
+    assert layer.GetPrimAtPath("/World/Bad") is None        # nothing authored for it
+    for spec in (layer.GetPrimAtPath("/World/Good"),):
+        for a in spec.attributes:
+            v = a.default
+            assert not (isinstance(v, float) and not math.isfinite(v))
+    assert S.baked(Usd.Stage.Open(str(tmp_path / "out" / "a.usda"))
+                   .GetPrimAtPath("/World/Good")).intensity > 0
