@@ -27,6 +27,7 @@ def floor_stage(path: Path, profile: Path, height: float = 2.0) -> None:
     looking straight down from above the light."""
     s = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(s, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(s, 1.0)
     world = UsdGeom.Xform.Define(s, "/World")
     s.SetDefaultPrim(world.GetPrim())
     m = UsdGeom.Mesh.Define(s, "/World/Floor")
@@ -150,3 +151,36 @@ def test_the_example_stages_processed_for_each_target_validate_clean(tmp_path: P
         ref = render_stage(out, width=96, height=54, reference=True)
         shown = compare(render_stage(out, width=96, height=54, as_target=target), ref)
         assert shown.rms_relative < (1e-9 if target == "usdlux" else 0.005)
+
+
+def test_a_centimetre_stage_lights_as_its_metre_twin(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    """Maya's default unit: the same floor and light in centimetres (metersPerUnit 0.01) gives
+    the same lux, and the CLI prints the lux figures it draws."""
+    prof = tmp_path / "office_downlight.ies"
+    shutil.copyfile(ROOT / "stages" / "profiles" / "office_downlight.ies", prof)
+    floor_stage(tmp_path / "m.usda", prof)
+    cm = Usd.Stage.Open(str(tmp_path / "m.usda"))
+    UsdGeom.SetStageMetersPerUnit(cm, 0.01)
+    floor = UsdGeom.Mesh(cm.GetPrimAtPath("/World/Floor"))
+    floor.GetPointsAttr().Set([p * 100 for p in floor.GetPointsAttr().Get()])
+    for path in ("/World/Light", "/World/Camera"):
+        op = UsdGeom.Xformable(cm.GetPrimAtPath(path)).GetOrderedXformOps()[0]
+        op.Set(op.Get() * 100)
+    cm.GetRootLayer().Export(str(tmp_path / "cm.usda"))
+    renders = {}
+    for name in ("m", "cm"):
+        process_stage(str(tmp_path / f"{name}.usda"), str(tmp_path / "out"))
+        renders[name] = render_stage(str(tmp_path / "out" / f"{name}.usda"), width=41, height=41,
+                                     reference=True)
+    assert np.allclose(renders["cm"].illuminance, renders["m"].illuminance, rtol=1e-6)
+    p = usdies.read_profile(prof)
+    assert renders["cm"].illuminance[20, 20] == pytest.approx(float(p.candela[0, 0]) / 4.0,
+                                                              rel=1e-3)
+    capsys.readouterr()
+    assert main(["render", "stage", str(tmp_path / "out" / "cm.usda"), "-o",
+                 str(tmp_path / "cm.png"), "--size", "41x41", "--illuminance"]) == 0
+    text = capsys.readouterr().out
+    baked = render_stage(str(tmp_path / "out" / "m.usda"), width=41, height=41)
+    lit = baked.illuminance[baked.hit]
+    assert f"max {lit.max():.4g} lx" in text and f"mean {lit.mean():.4g} lx" in text

@@ -289,7 +289,11 @@ def _cmd_render_stage(args: argparse.Namespace, out: TextIO, err: TextIO) -> int
                   file=out)
         if args.illuminance:
             write_rgb(f"{base}-lux{ext}", false_colour(main_render.illuminance, main_render.hit))
-            print(f"{args.stage} -> {base}-lux{ext}", file=out)
+            lux = main_render.illuminance[main_render.hit]
+            figures = (f"min {lux.min():.4g} lx, mean {lux.mean():.4g} lx, max {lux.max():.4g} "
+                       "lx over lit pixels (distances in metres: metersPerUnit applied)"
+                       if lux.size else "no lit pixels")
+            print(f"{args.stage} -> {base}-lux{ext}: {figures}", file=out)
     except UsdiesError as exc:
         print(f"error: {args.stage}: {exc}", file=err)
         return 1

@@ -16,7 +16,8 @@ from ..errors import UsdiesError
 from ..profile import FloatArray
 from ..usd.schema import BAKED_LAYOUTS
 
-__all__ = ["processed_lights", "read_texture", "stage_camera", "stage_meshes", "time_code"]
+__all__ = ["meters_per_unit", "processed_lights", "read_texture", "stage_camera", "stage_meshes",
+           "time_code"]
 
 
 def time_code(time: float | None) -> Any:
@@ -26,13 +27,23 @@ def time_code(time: float | None) -> Any:
     return Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
 
 
+def meters_per_unit(stage: Any) -> float:
+    """The stage's metersPerUnit (USD's fallback, 0.01, where it is not authored): every
+    distance the renderers hand to photometry is in metres."""
+    from pxr import UsdGeom
+
+    return float(UsdGeom.GetStageMetersPerUnit(stage))
+
+
 def stage_meshes(stage: Any, time: float | None = None) -> tuple[FloatArray, FloatArray]:
-    """World-space triangles (T, 3, 3), their albedo (T, 3)."""
+    """World-space triangles (T, 3, 3) in metres (metersPerUnit applied), their albedo
+    (T, 3)."""
     from pxr import Usd, UsdGeom
 
     tris: list[FloatArray] = []
     cols: list[FloatArray] = []
     code = time_code(time)
+    mpu = meters_per_unit(stage)
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies()):
         if not prim.IsA(UsdGeom.Mesh):
             continue
@@ -46,7 +57,7 @@ def stage_meshes(stage: Any, time: float | None = None) -> tuple[FloatArray, Flo
             continue
         m = np.array(UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(code),
                      dtype=np.float64)
-        world = pts @ m[:3, :3] + m[3, :3]
+        world = (pts @ m[:3, :3] + m[3, :3]) * mpu              # metres
         colour = mesh.GetDisplayColorAttr().Get(code)
         albedo = np.array(colour[0] if colour else (0.5, 0.5, 0.5), dtype=np.float64)
         k = 0
@@ -85,7 +96,7 @@ def processed_lights(stage: Any, time: float | None = None
                      dtype=np.float64)
         rot = m[:3, :3]
         axes = rot / np.linalg.norm(rot, axis=1, keepdims=True)   # rows: local X, Y, Z in world
-        out.append((prim, b, m[3, :3].copy(), axes.T))
+        out.append((prim, b, m[3, :3] * meters_per_unit(stage), axes.T))
     if not out:
         raise UsdiesError("the stage has no photometric lights")
     return out
@@ -124,7 +135,8 @@ def _pixels(buf: Any, path: str) -> FloatArray:
 def stage_camera(stage: Any, tris: FloatArray,
                  time: float | None = None) -> tuple[FloatArray, float, float]:
     """The view both renderers use: camera-to-world matrix (4x4, row vectors as USD writes
-    them), focal length and horizontal aperture (same units as each other). The stage's first
+    them; its position in metres), focal length and horizontal aperture (same units as each
+    other). The stage's first
     UsdGeom camera, else a 35 mm lens on a 36 mm aperture framing the whole scene from +Z at a
     distance of its diagonal (`tris`: the world-space triangles, (T, 3, 3))."""
     from pxr import UsdGeom
@@ -132,7 +144,9 @@ def stage_camera(stage: Any, tris: FloatArray,
     cam_prim = next((p for p in stage.Traverse() if p.IsA(UsdGeom.Camera)), None)
     if cam_prim is not None:
         cam = UsdGeom.Camera(cam_prim).GetCamera(time_code(time))
-        return (np.array(cam.transform, dtype=np.float64), float(cam.focalLength),
+        m = np.array(cam.transform, dtype=np.float64)
+        m[3, :3] *= meters_per_unit(stage)        # metres, as the meshes are
+        return (m, float(cam.focalLength),
                 float(cam.horizontalAperture))
     lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)
     centre, size = (lo + hi) / 2, float(np.linalg.norm(hi - lo))
