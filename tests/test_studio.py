@@ -189,3 +189,57 @@ def test_a_badly_typed_or_non_finite_control_is_an_error_for_that_light_only(
             assert not (isinstance(v, float) and not math.isfinite(v))
     assert S.baked(Usd.Stage.Open(str(tmp_path / "out" / "a.usda"))
                    .GetPrimAtPath("/World/Good")).intensity > 0
+
+
+# -- 7. studio library paths ---------------------------------------------------------------------
+@pytest.fixture
+def library(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    lib = tmp_path / "studio" / "lib"
+    lib.mkdir(parents=True)
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", lib / "spot.ies")
+    monkeypatch.delenv("USDIES_ALLOWED_ROOTS", raising=False)
+    monkeypatch.setenv("USDIES_CONFIG", str(tmp_path / "no-config.toml"))
+    return lib
+
+
+def library_stage(tmp_path: Path, file: str) -> Path:
+    path = tmp_path / "seq" / "shot" / "shot.usda"
+    return stage_file(path, {"L": {"photometric:file": (vt.Asset, Sdf.AssetPath(file))}})
+
+
+def test_a_library_profile_is_refused_until_the_studio_allows_its_folder(
+        tmp_path: Path, library: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    src = library_stage(tmp_path, str(library / "spot.ies"))
+    (lr,) = process_stage(str(src), str(tmp_path / "out")).lights
+    assert lr.status == "error" and "USDIES_ALLOWED_ROOTS" in lr.message
+    assert "--allow-root" in lr.message and "config.toml" in lr.message
+    monkeypatch.setenv("USDIES_ALLOWED_ROOTS", str(library))
+    assert process_stage(str(src), str(tmp_path / "out")).ok
+
+
+def test_the_config_file_allows_roots_relative_to_itself(tmp_path: Path, library: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    config = tmp_path / "studio" / "usdies.toml"
+    config.write_text('[roots]\nallow = ["lib"]\n')
+    monkeypatch.setenv("USDIES_CONFIG", str(config))
+    # a ./profiles folder that is a symlink into the library, resolved and allowed
+    src = library_stage(tmp_path, "./links/spot.ies")
+    os.symlink(library, src.parent / "links")
+    assert process_stage(str(src), str(tmp_path / "out")).ok
+    config.write_text('[roots]\nallow = "lib"\n')       # not a list: a clear error
+    r = process_stage(str(src), str(tmp_path / "out2"))
+    assert r.error and "roots.allow must be a list" in r.error and str(config) in r.error
+
+
+def test_ar_search_paths_are_allowed_by_default(tmp_path: Path, library: Path) -> None:
+    import subprocess
+    import sys
+
+    src = library_stage(tmp_path, "spot.ies")           # a search-path asset path
+    env = {**os.environ, "PXR_AR_DEFAULT_SEARCH_PATH": str(library)}
+    r = subprocess.run([sys.executable, "-m", "usdies", "process", str(src), "-o",
+                        str(tmp_path / "out"), "-q", "--report", str(tmp_path / "r.json")],
+                       env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["ok"] and doc["stages"][0]["lights"][0]["status"] == "baked"

@@ -16,7 +16,8 @@ from ..errors import UsdiesError
 from ..formats import format_for_path, read_profile
 from ..profile import PhotometricProfile
 
-__all__ = ["allowed_roots", "parse_profile", "profile_format", "read_asset", "relative_asset",
+__all__ = ["CONFIG_FILE", "CONFIG_VARIABLE", "HOW_TO_ALLOW", "ROOTS_VARIABLE", "allowed_roots",
+           "configured_roots", "parse_profile", "profile_format", "read_asset", "relative_asset",
            "split_package"]
 
 _PACKAGE_RE = re.compile(r"^(?P<outer>.+?)\[(?P<inner>.+)\]$")
@@ -83,7 +84,7 @@ def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
                               f"{MAX_FILE_BYTES // (1024 * 1024)} MiB")
         if roots is not None and not _inside(on_disk, roots):
             raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
-                              f"({', '.join(roots)}); add one with --allow-root")
+                              f"({', '.join(roots)}); {HOW_TO_ALLOW}")
     asset = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved))
     if asset is None:
         raise UsdiesError(f"{resolved}: cannot be opened")
@@ -103,15 +104,61 @@ def _inside(path: str, roots: tuple[str, ...]) -> bool:
     return any(os.path.commonpath([real, r]) == r for r in roots)
 
 
+ROOTS_VARIABLE = "USDIES_ALLOWED_ROOTS"
+"""Environment variable: folders profiles may be read from, separated by os.pathsep."""
+CONFIG_VARIABLE = "USDIES_CONFIG"
+"""Environment variable: the configuration file to read (default: CONFIG_FILE)."""
+CONFIG_FILE = os.path.join("~", ".config", "usdies", "config.toml")
+"""The studio-wide configuration file; ``[roots] allow = ["/studio/lib", ...]``."""
+HOW_TO_ALLOW = (f"allow its folder with --allow-root DIR, {ROOTS_VARIABLE} or roots.allow in "
+                f"{CONFIG_FILE} (or the file {CONFIG_VARIABLE} names)")
+"""What an error about a profile outside the allowed folders tells the user to do."""
+
+
+def configured_roots() -> tuple[str, ...]:
+    """The folders a studio allows once for every run: those of :data:`ROOTS_VARIABLE`, of
+    ``roots.allow`` in the configuration file, and Ar's default search path
+    (``PXR_AR_DEFAULT_SEARCH_PATH``: a profile found through it is found by USD's own
+    resolver, so it is allowed by default).
+
+    Raises:
+        UsdiesError: the configuration file exists but cannot be read as TOML with a list of
+            folder names in ``roots.allow``.
+    """
+    roots = [r for r in os.environ.get(ROOTS_VARIABLE, "").split(os.pathsep) if r]
+    roots += [r for r in os.environ.get("PXR_AR_DEFAULT_SEARCH_PATH", "").split(os.pathsep)
+              if r]
+    path = os.path.expanduser(os.environ.get(CONFIG_VARIABLE) or CONFIG_FILE)
+    if os.path.isfile(path):
+        try:
+            import tomllib  # type: ignore[import-not-found, unused-ignore]  # (3.11+)
+        except ImportError:  # Python 3.10
+            raise UsdiesError(f"{path}: reading the configuration needs Python 3.11 "
+                              "(tomllib)") from None
+        try:
+            with open(path, "rb") as f:
+                doc = tomllib.load(f)
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise UsdiesError(f"{path}: cannot be read as TOML: {exc}") from None
+        allow = doc.get("roots", {}).get("allow", [])
+        if not (isinstance(allow, list) and all(isinstance(a, str) for a in allow)):
+            raise UsdiesError(f"{path}: roots.allow must be a list of folder names, not "
+                              f"{allow!r}")
+        base = os.path.dirname(path)
+        roots += [os.path.join(base, os.path.expanduser(a)) for a in allow]
+    return tuple(roots)
+
+
 def allowed_roots(stage: Any, extra: tuple[str, ...] = ()) -> tuple[str, ...]:
     """Folders profiles may be read from: those of every layer the stage uses (so a profile
-    beside the stage or beside a referenced asset is fine), plus `extra`."""
+    beside the stage or beside a referenced asset is fine), the studio's configured roots
+    (:func:`configured_roots`), plus `extra`; all with symlinks resolved."""
     roots = set()
     for layer in stage.GetUsedLayers():
         real = layer.realPath
         if real:
             roots.add(os.path.realpath(os.path.dirname(split_package(real)[0])))
-    roots.update(os.path.realpath(r) for r in extra)
+    roots.update(os.path.realpath(r) for r in (*configured_roots(), *extra))
     return tuple(sorted(roots))
 
 

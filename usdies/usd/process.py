@@ -202,7 +202,11 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             f"{outdir}: cannot use the output folder: {exc.strerror or exc}"
         return report
     store = store or TextureStore(outdir)
-    store.roots = allowed_roots(stage, allow_roots)
+    try:
+        store.roots = allowed_roots(stage, allow_roots)
+    except UsdiesError as exc:   # e.g. a configuration file that does not read
+        report.error = str(exc)
+        return report
     before = store.baked
     # pass 1: read every light's controls, at the default time and at every time one of
     # them is authored at, in every variant that holds photometric lights; each distinct set
