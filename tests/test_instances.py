@@ -112,3 +112,26 @@ def test_instances_of_an_animated_rig_at_two_time_offsets_share_one_wrapper(
         for t, m in ((0.0, 0.5), (5.0, 1.0), (10.0, 1.5)):
             assert S.baked(fill, offset + t).intensity == pytest.approx(flood * m, rel=1e-5)
     assert validate_stage(stage, builtin=False) == []
+
+
+def test_a_point_instancers_prototype_light_is_processed_in_place(folder: Path) -> None:
+    layer = Sdf.Layer.CreateNew(str(folder / "shot.usda"))
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+    layer.defaultPrim = "World"
+    pi = Sdf.PrimSpec(world, "Scatter", Sdf.SpecifierDef, "PointInstancer")
+    protos = Sdf.PrimSpec(pi, "Prototypes", Sdf.SpecifierDef, "Scope")
+    lamp(Sdf.PrimSpec(protos, "LampProto", Sdf.SpecifierDef, "Xform"), "Bulb",
+         "./profiles/gallery_spot_15.ies", 2.0)
+    rel = Sdf.RelationshipSpec(pi, "prototypes")
+    rel.targetPathList.explicitItems = ["/World/Scatter/Prototypes/LampProto"]
+    Sdf.AttributeSpec(pi, "protoIndices", vt.IntArray).default = [0, 0, 0]
+    Sdf.AttributeSpec(pi, "positions", vt.Point3fArray).default = [(0, 0, 0), (1, 0, 0),
+                                                                   (2, 0, 0)]
+    layer.Save()
+    r = process_stage(str(folder / "shot.usda"), str(folder / "out"))
+    assert r.ok and [lr.path for lr in r.lights] == ["/World/Scatter/Prototypes/LampProto/Bulb"]
+    stage = Usd.Stage.Open(str(folder / "out" / "shot.usda"))
+    b = S.baked(stage.GetPrimAtPath("/World/Scatter/Prototypes/LampProto/Bulb"))
+    spot = usdies.read_profile(PROFILES / "gallery_spot_15.ies").max_candela
+    assert b.intensity == pytest.approx(2.0 * spot, rel=1e-5)
+    assert r.instances_kept == 0 and r.instances_deinstanced == 0
