@@ -135,3 +135,32 @@ def test_a_point_instancers_prototype_light_is_processed_in_place(folder: Path) 
     spot = usdies.read_profile(PROFILES / "gallery_spot_15.ies").max_candela
     assert b.intensity == pytest.approx(2.0 * spot, rel=1e-5)
     assert r.instances_kept == 0 and r.instances_deinstanced == 0
+
+
+def test_a_rig_found_through_ar_search_paths_stays_a_search_path_in_its_wrapper(
+        tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    library = tmp_path / "library"
+    library.mkdir()
+    shutil.copytree(PROFILES, library / "profiles")
+    rig(library)
+    shots = tmp_path / "shots"
+    shots.mkdir()
+    layer = Sdf.Layer.CreateNew(str(shots / "shot.usda"))
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+    for k in range(3):
+        p = Sdf.PrimSpec(world, f"Rig{k}", Sdf.SpecifierDef, "Xform")
+        p.referenceList.Prepend(Sdf.Reference("rig.usda"))     # found through the search path
+        p.instanceable = True
+    layer.Save()
+    env = {**os.environ, "PXR_AR_DEFAULT_SEARCH_PATH": str(library)}
+    r = subprocess.run([sys.executable, "-m", "usdies", "process", str(shots / "shot.usda"),
+                        "-o", str(tmp_path / "out"), "-q"], env=env, capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    (wrapper,) = (tmp_path / "out").glob("rig.*.photometric.usda")
+    text = wrapper.read_text()
+    assert "@rig.usda@" in text and "../" not in text.split("references")[1].split("\n")[0]

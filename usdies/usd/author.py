@@ -115,19 +115,23 @@ def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
 
 
 def wrapper_layer(asset: str, prim_path: str, lights: Sequence[tuple[str, Timeline]],
-                  folder: str) -> Any:
+                  folder: str, authored: str = "") -> Any:
     """A layer that stands in for `asset`'s `prim_path` with the results of the lights under
     it: an ``over`` at that path referencing the asset, and each light's results at its path
     relative to it (time samples in the asset's own time). Written in `folder`, beside the
-    override layer, so that the results' asset paths hold as they are."""
+    override layer, so that the results' asset paths hold as they are. The asset is
+    referenced by its `authored` path when that is a search-path path (it stays one), else
+    by a path relative to `folder`."""
     from pxr import Sdf
+
+    from .instances import is_search_path
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
     with Sdf.ChangeBlock():
         top = Sdf.CreatePrimInLayer(layer, Sdf.Path(prim_path))
         top.specifier = Sdf.SpecifierOver
-        top.referenceList.explicitItems = [Sdf.Reference(relative_asset(asset, folder),
-                                                         prim_path)]
+        path = authored if is_search_path(authored) else relative_asset(asset, folder)
+        top.referenceList.explicitItems = [Sdf.Reference(path, prim_path)]
         for rel, timeline in lights:
             _author(layer, str(Sdf.Path(prim_path).AppendPath(Sdf.Path(rel))), timeline)
     layer.documentation = (f"usdies: {asset} ({prim_path}) with the photometric results of "

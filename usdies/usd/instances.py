@@ -20,9 +20,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 from typing import Any, NamedTuple
 
-__all__ = ["InstanceRef", "instance_ref", "wrapper_name"]
+__all__ = ["InstanceRef", "instance_ref", "is_search_path", "wrapper_name"]
 
 
 class InstanceRef(NamedTuple):
@@ -40,6 +41,9 @@ class InstanceRef(NamedTuple):
     """The reference's time offset to the stage (stage time = offset + scale x asset time)."""
     scale: float
     """The reference's time scale to the stage."""
+    authored: str = ""
+    """The reference's asset path as authored (a search-path path is kept as it is in the
+    wrapper, so an output folder published elsewhere still resolves it)."""
 
     def to_asset_time(self, t: float) -> float:
         """A stage time as the asset's own time."""
@@ -76,15 +80,30 @@ def instance_ref(prim: Any) -> InstanceRef | None:
     if offset.scale == 0:
         return None
     rel = prim.GetPath().MakeRelativePath(inst.GetPath())
+    _editor, item = arc.GetIntroducingListEditor()
+    authored = str(getattr(item, "assetPath", "") or "")
+    intro = arc.GetIntroducingLayer()
+    if not is_search_path(authored) or (intro is not None and intro.realPath and os.path.exists(
+            os.path.join(os.path.dirname(intro.realPath), authored))):
+        authored = ""     # anchored to its layer (or found beside it): rewritten relative
     return InstanceRef(str(inst.GetPath()), str(rel), str(layer.realPath),
-                       str(arc.GetTargetPrimPath()), float(offset.offset), float(offset.scale))
+                       str(arc.GetTargetPrimPath()), float(offset.offset), float(offset.scale),
+                       authored)
+
+
+def is_search_path(asset_path: str) -> bool:
+    """True for an asset path Ar resolves through its search path (not anchored: neither
+    ``./``, ``../`` nor absolute, and no URI scheme)."""
+    import re
+
+    return bool(asset_path) and not asset_path.startswith(("./", "../", "/", "\\")) \
+        and not os.path.isabs(asset_path) and re.match(r"^[A-Za-z][A-Za-z0-9+.-]*:", asset_path) \
+        is None
 
 
 def wrapper_name(asset: str, prim_path: str, content: list[tuple[str, Any]]) -> str:
     """A content-addressed file name for the wrapper of `asset`'s `prim_path` holding the
     results `content` ((relative light path, timeline in asset time))."""
-    import os
-
     key = json.dumps({"asset": asset, "prim": prim_path, "lights": [
         [rel, tl.default.inputs_hash, [[t, r.inputs_hash] for t, r in tl.samples]]
         for rel, tl in content]}, sort_keys=True)

@@ -384,7 +384,9 @@ def _plan_instances(instanced: dict[str, list[tuple[LightRecord, Timeline]]], ou
     for (asset, prim_path), contents in by_asset.items():
         common, _n = Counter(contents.values()).most_common(1)[0]
         name = wrapper_name(asset, prim_path, list(common))
-        wrappers[name] = wrapper_layer(asset, prim_path, list(common), outdir)
+        first = next(iter(contents))
+        authored = instanced[first][0][0].instance.authored  # type: ignore[union-attr]
+        wrappers[name] = wrapper_layer(asset, prim_path, list(common), outdir, authored)
         for inst, content in contents.items():
             if content == common:
                 ref = instanced[inst][0][0].instance
