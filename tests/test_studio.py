@@ -243,3 +243,67 @@ def test_ar_search_paths_are_allowed_by_default(tmp_path: Path, library: Path) -
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "r.json").read_text())
     assert doc["ok"] and doc["stages"][0]["lights"][0]["status"] == "baked"
+
+
+# -- 8. adopting existing IES lights -------------------------------------------------------------
+@pytest.mark.parametrize(("light_type", "normalize", "ies_normalize"), [
+    ("SphereLight", True, False), ("SphereLight", False, True), ("DiskLight", True, False),
+    ("RectLight", False, False)])
+def test_adopted_ies_lights_emit_what_they_emitted_before(
+        tmp_path: Path, light_type: str, normalize: bool, ies_normalize: bool) -> None:
+    """A DCC's UsdLux light with an (asymmetric) IES file, adopted then processed, emits what
+    a usdlux renderer showed before, direction by direction: judged by the independent
+    evaluator of tests/test_consumer_usdlux.py on both sides."""
+    import numpy as np
+    from test_consumer_usdlux import consumer
+
+    import usdies
+    from usdies.photometry import intensity_at
+
+    shutil.copytree(PROFILES, tmp_path / "profiles")
+    ies = str(tmp_path / "profiles" / "street_type2.ies")
+    stage = Usd.Stage.CreateNew(str(tmp_path / "dcc.usda"))
+    from pxr import UsdGeom, UsdLux
+
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    light = getattr(UsdLux, light_type).Define(stage, "/World/Lamp")
+    prim = light.GetPrim()
+    UsdLux.ShapingAPI.Apply(prim)
+    prim.GetAttribute("inputs:shaping:ies:file").Set(Sdf.AssetPath("./profiles/street_type2.ies"))
+    prim.GetAttribute("inputs:shaping:ies:normalize").Set(ies_normalize)
+    prim.GetAttribute("inputs:intensity").Set(3.0)
+    prim.GetAttribute("inputs:exposure").Set(1.5)
+    prim.GetAttribute("inputs:color").Set(Gf.Vec3f(1.0, 0.8, 0.6))
+    prim.GetAttribute("inputs:normalize").Set(normalize)
+    if light_type != "RectLight":
+        prim.GetAttribute("inputs:radius").Set(0.2)
+    else:
+        prim.GetAttribute("inputs:width").Set(0.4)
+        prim.GetAttribute("inputs:height").Set(0.3)
+    stage.GetRootLayer().Save()
+    # before: what a usdlux renderer emits from the DCC's attributes (C0 on -X, raw candela)
+    src = usdies.read_profile(ies)
+    y = Gf.Vec3d(Gf.ColorSpace("lin_rec709_scene").GetRGBToXYZ().GetRow(1)) * Gf.Vec3d(
+        1.0, 0.8, 0.6)
+    area = {"SphereLight": math.pi * 0.04, "DiskLight": math.pi * 0.04, "RectLight": 0.12}
+    factor = (0.25 if light_type == "SphereLight" else 1.0) if normalize else area[light_type]
+    scale = 3.0 * 2 ** 1.5 * y * factor
+    if ies_normalize:
+        v = src.vertical_angles
+        solid = 2 * math.pi if v[-1] - v[0] <= 90 + math.degrees(0.1) else 4 * math.pi
+        scale /= usdies.luminous_flux(src).value / solid
+    assert main(["adopt", str(tmp_path / "dcc.usda"), "-o", str(tmp_path / "adopted")]) == 0
+    r = process_stage(str(tmp_path / "adopted" / "dcc.usda"), str(tmp_path / "out"))
+    assert r.ok, r.to_json()["errors"]
+    processed = Usd.Stage.Open(str(tmp_path / "out" / "dcc.usda"))
+    after = consumer(processed.GetPrimAtPath("/World/Lamp"))
+    d = np.random.default_rng(3).normal(size=(3000, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    gamma = np.degrees(np.arccos(np.clip(-d[:, 2], -1, 1)))
+    phi = np.mod(np.degrees(np.arctan2(-d[:, 1], -d[:, 0])), 360.0)
+    raw = intensity_at(src, phi, gamma)        # the file read at the renderer's azimuth
+    before = scale * raw * (np.clip(-d[:, 2], 0, None) if light_type != "SphereLight" else 1.0)
+    got = after.emitted(d)
+    peak = float(before.max())
+    assert float(np.sqrt(np.mean((got - before) ** 2))) < 0.005 * peak
+    assert float(got.max()) == pytest.approx(peak, rel=0.005)

@@ -209,6 +209,31 @@ def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return status
 
 
+def _cmd_adopt(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from .usd.adopt import adopt_stage
+
+    status = 0
+    for path in args.stages:
+        r = adopt_stage(path, args.output)
+        if r.error:
+            print(f"error: {r.error}", file=err)
+            status = 1
+            continue
+        adopted = [lt for lt in r.lights if lt.status == "adopted"]
+        print(f"{path} -> {r.output}: {len(adopted)} IES light(s) adopted", file=out)
+        for lt in r.lights:
+            if lt.status == "adopted":
+                note = f" ({lt.message})" if lt.message else ""
+                print(f"  {lt.path}: {lt.file}, photometric:multiplier {lt.multiplier:.6g}"
+                      f"{note}", file=out)
+            else:
+                print(f"  {'error' if lt.status == 'error' else 'skipped'}: {lt.path} "
+                      f"({lt.file}): {lt.message}", file=err)
+        if not r.ok:
+            status = 1
+    return status
+
+
 def _profile_in_package(error: Any) -> bool:
     """USD's file-extension finding on a photometric profile inside a usdz: the one documented
     exception (``usdies package --with-profiles`` carries them on purpose; USD knows no .ies
@@ -359,6 +384,12 @@ def build_parser() -> argparse.ArgumentParser:
                         f"written for (default {DEFAULT_TARGET}): "
                         + "; ".join(f"{t.name}: {t.renderers}" for t in TARGETS.values()))
     p.set_defaults(run=_cmd_process)
+    p = sub.add_parser("adopt", help="apply PhotometricLightAPI to UsdLux lights that carry an "
+                       "IES file, so that they emit what they did (then run usdies process)")
+    p.add_argument("stages", nargs="+", metavar="STAGE")
+    p.add_argument("-o", "--output", required=True, metavar="OUTDIR",
+                   help="output folder: NAME.usda, NAME.adopted.usda and profiles/")
+    p.set_defaults(run=_cmd_adopt)
     p = sub.add_parser("validate", help="run the usdies and USD validators on stages")
     p.add_argument("stages", nargs="+", metavar="STAGE")
     p.add_argument("--usdies-only", action="store_true", help="skip USD's own validators")
