@@ -51,13 +51,29 @@ def _baked_package(prim: Any) -> bool:
     return is_baked_package(prim.GetStage())
 
 
+_RUN: dict[str, Any] | None = None
+"""While :func:`validate_stage` runs: each prim's controls, read once for all the validators
+(the stage does not change during a run). None otherwise (validators called by another
+application read afresh every time)."""
+
+
+def _light(prim: Any) -> Any:
+    """read_light(prim), once per prim during a validate_stage run."""
+    if _RUN is None:
+        return read_light(prim)
+    key = str(prim.GetPath())
+    if key not in _RUN:
+        _RUN[key] = read_light(prim)
+    return _RUN[key]
+
+
 def _over_time(prim: Any) -> list[tuple[str, Any]]:
     """The light's controls where they are checked: at every time one of them is authored at
     when any is animated (a control authored only as time samples has no default-time
     value), else at the default time; as (``" at time T"`` or ``""``, settings)."""
     times = control_times(prim)
     if not times:
-        return [("", read_light(prim))]
+        return [("", _light(prim))]
     return [(f" at time {t:g}", read_light(prim, t)) for t in times]
 
 
@@ -77,6 +93,42 @@ def _profile_resolves(prim: Any, _time: Any = None) -> list[Any]:
     return []
 
 
+_FACTS: dict[tuple[str, int, int], tuple[str | None, str | None]] = {}
+"""Profile facts by (resolved path, size, mtime in ns) of the file on disk: a stage's lights
+share few profiles, so each is read, hashed and parsed once per change, not once per light."""
+
+
+def _profile_facts(resolved: str) -> tuple[str | None, str | None]:
+    """(sha256 of the profile's bytes or None, the reader's error or None)."""
+    import hashlib
+    import os
+
+    from .assets import split_package
+
+    try:
+        st = os.stat(split_package(resolved)[0])
+        key = (resolved, st.st_size, st.st_mtime_ns)
+    except OSError:
+        key = None
+    if key is not None and key in _FACTS:
+        return _FACTS[key]
+    try:
+        data = read_asset(resolved)
+    except UsdiesError as exc:
+        facts: tuple[str | None, str | None] = (None, str(exc))
+    else:
+        try:
+            parse_profile(data, resolved)
+            facts = (hashlib.sha256(data).hexdigest(), None)
+        except UsdiesError as exc:
+            facts = (hashlib.sha256(data).hexdigest(), str(exc))
+    if key is not None:
+        if len(_FACTS) > 4096:
+            _FACTS.clear()
+        _FACTS[key] = facts
+    return facts
+
+
 def _profile_readable(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim):
         return []
@@ -85,11 +137,10 @@ def _profile_readable(prim: Any, _time: Any = None) -> list[Any]:
         if s.resolved is None or s.resolved in seen:
             continue  # a missing profile is reported by ProfileResolves
         seen.add(s.resolved)
-        try:
-            parse_profile(read_asset(s.resolved), s.resolved)
-        except UsdiesError as exc:
+        _sha, problem = _profile_facts(s.resolved)
+        if problem is not None:
             return [_error("UnreadableProfile", prim,
-                           f"{prim.GetPath()}: profile {s.file}{when}: {exc}", F.FILE)]
+                           f"{prim.GetPath()}: profile {s.file}{when}: {problem}", F.FILE)]
     return []
 
 
@@ -119,7 +170,7 @@ def _applied_to_light(prim: Any, _time: Any = None) -> list[Any]:
 def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim) or not prim.HasAPI(UsdLux.LightAPI):
         return []
-    s = read_light(prim)
+    s = _light(prim)
     attr = prim.GetAttribute(F.BAKED["inputs_hash"])
     stored = attr.Get() if attr and attr.HasAuthoredValue() else None
     missing = [n for n in F.BAKED.values() if n not in (F.BAKED["declared_flux"],
@@ -131,8 +182,6 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
                        "(run usdies process)")]
     if _baked_package(prim):
         return []
-    import hashlib
-
     target_attr = prim.GetAttribute(F.BAKED["target"])
     target = str(target_attr.Get()) if target_attr and target_attr.HasAuthoredValue() else ""
     shas: dict[str, str | None] = {}
@@ -143,11 +192,7 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
         if settings.resolved is None:
             return None
         if settings.resolved not in shas:
-            try:
-                shas[settings.resolved] = hashlib.sha256(read_asset(settings.resolved)) \
-                    .hexdigest()
-            except UsdiesError:
-                shas[settings.resolved] = None
+            shas[settings.resolved] = _profile_facts(settings.resolved)[0]
         sha = shas[settings.resolved]
         return None if sha is None else inputs_hash(sha, settings, target)
 
@@ -200,7 +245,7 @@ def _texture_exists(prim: Any, _time: Any = None) -> list[Any]:
 def _shaping_not_doubled(prim: Any, _time: Any = None) -> list[Any]:
     if not _photometric(prim):
         return []
-    s = read_light(prim)
+    s = _light(prim)
     return [_error("ShapingDoublesUp", prim,
                    f"{prim.GetPath()}: {name} = {value:g} would reshape the light on top of "
                    f"its profile (the profile is the distribution; usdies process neutralises "
@@ -239,6 +284,11 @@ def validate_stage(stage: Any, *, builtin: bool = True) -> list[Any]:
         validators += [v for v in registry.GetOrLoadAllValidators()
                        if v.GetMetadata().name not in names]
     context = UsdValidation.ValidationContext(validators)
-    return list(context.Validate(stage))
+    global _RUN
+    _RUN = {}
+    try:
+        return list(context.Validate(stage))
+    finally:
+        _RUN = None
 
 
