@@ -176,18 +176,20 @@ def animated_case(work: Path, profile: Path, lights: int, frames: int) -> dict[s
     times = {}
     for animated in (False, True):
         stage = work / f"anim{int(animated)}.usda"
+        print(f"  animated={animated}: writing the stage", file=sys.stderr, flush=True)
         make_animated(stage, profile, lights, frames, 10, animated)
+        print("  processing", file=sys.stderr, flush=True)
         out = work / f"anim_out{int(animated)}"
         t0 = time.perf_counter()
         report = process_stage(str(stage), str(out))
         times[animated] = time.perf_counter() - t0
         assert report.ok and report.profiles_baked <= 1
+    print("  samples floor", file=sys.stderr, flush=True)
     floor = samples_floor(work / "anim_floor.usda", work / "anim_out1" / "anim1.photometric.usda")
     from pxr import Sdf
 
-    written = sum(Sdf.Layer.FindOrOpen(str(work / "anim_out1" / "anim1.photometric.usda"))
-                  .GetNumTimeSamplesForPath(p) for p in _attribute_paths(
-                      Sdf.Layer.FindOrOpen(str(work / "anim_out1" / "anim1.photometric.usda"))))
+    out_layer = Sdf.Layer.FindOrOpen(str(work / "anim_out1" / "anim1.photometric.usda"))
+    written = sum(out_layer.GetNumTimeSamplesForPath(p) for p in _attribute_paths(out_layer))
     return {"animated_lights": lights, "frames": frames,
             "unanimated_s": round(times[False], 3), "animated_s": round(times[True], 3),
             "samples_written": written, "samples_floor_s": round(floor, 3),
