@@ -307,3 +307,29 @@ def test_adopted_ies_lights_emit_what_they_emitted_before(
     peak = float(before.max())
     assert float(np.sqrt(np.mean((got - before) ** 2))) < 0.005 * peak
     assert float(got.max()) == pytest.approx(peak, rel=0.005)
+
+
+# -- 9. big stages: the override layer in the input's format -------------------------------------
+def test_a_binary_stage_gets_a_binary_override_layer(tmp_path: Path) -> None:
+    text = stage_file(tmp_path / "shot.usda", {f"L{k}": {} for k in range(20)})
+    binary = tmp_path / "shot_b.usdc"
+    Sdf.Layer.FindOrOpen(str(text)).Export(str(binary))
+    r = process_stage(str(binary), str(tmp_path / "out"))
+    assert r.ok
+    photo = tmp_path / "out" / "shot_b.photometric.usdc"
+    assert photo.read_bytes()[:8] == b"PXR-USDC"
+    assert "./shot_b.photometric.usdc" in (tmp_path / "out" / "shot_b.usda").read_text()
+    first = photo.read_bytes()
+    assert process_stage(str(binary), str(tmp_path / "out")).ok
+    assert photo.read_bytes() == first                 # a rerun changes no byte
+    # forced text, same results
+    (r2,) = process([str(binary)], str(tmp_path / "out_text"), progress=False,
+                    layer_format="usda")
+    assert r2.ok and (tmp_path / "out_text" / "shot_b.photometric.usda").is_file()
+    a = Usd.Stage.Open(str(tmp_path / "out" / "shot_b.usda"))
+    b = Usd.Stage.Open(str(tmp_path / "out_text" / "shot_b.usda"))
+    for k in range(20):
+        assert S.baked(a.GetPrimAtPath(f"/World/L{k}")) == S.baked(b.GetPrimAtPath(
+            f"/World/L{k}")) or S.baked(a.GetPrimAtPath(f"/World/L{k}")).intensity == \
+            pytest.approx(S.baked(b.GetPrimAtPath(f"/World/L{k}")).intensity)
+    assert validate_stage(a, builtin=False) == []

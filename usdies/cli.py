@@ -135,7 +135,8 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
     reports = process(args.stages, args.output, jobs=args.jobs,
                       progress=False if args.quiet else None,
-                      allow_roots=tuple(args.allow_root or ()), target=args.target)
+                      allow_roots=tuple(args.allow_root or ()), target=args.target,
+                      layer_format=args.layer_format)
     for r in reports:
         if r.error:
             print(f"error: {r.error}", file=err)
@@ -379,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "stage's layers); repeatable")
     from .usd.interop import DEFAULT_TARGET, TARGETS
 
+    p.add_argument("--layer-format", choices=("auto", "usda", "usdc"), default="auto",
+                   help="the override layer's format (default auto: the input's, usdc for a "
+                        "binary stage)")
     p.add_argument("--target", choices=tuple(TARGETS), default=DEFAULT_TARGET,
                    help="the renderers the UsdLux inputs (inputs:intensity, the IES file) are "
                         f"written for (default {DEFAULT_TARGET}): "

@@ -159,8 +159,8 @@ def root_layer(source_root: Any, stage_path: str, override_path: str, outdir: st
 def export_if_changed(layer: Any, path: str) -> None:
     """Export a layer atomically (a temporary file, then a rename), keeping the existing file
     untouched when its bytes are the same."""
-    with temporary_beside(path, ".usda") as tmp:
-        if not layer.Export(tmp):
+    with temporary_beside(path, os.path.splitext(path)[1] or ".usda") as tmp:
+        if not layer.Export(tmp):   # the suffix chooses the format (usda text, usdc crate)
             raise OSError(f"cannot export {path}")
         if os.path.isfile(path) and os.path.getsize(path) == os.path.getsize(tmp):
             with open(path, "rb") as a, open(tmp, "rb") as b:

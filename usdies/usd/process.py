@@ -124,10 +124,36 @@ _BAD_NAME_CHARACTERS = set('@[]<>{}"|?*') | {chr(c) for c in range(32)} | {chr(1
 (@, [ ]), variant syntax, shell wildcards, and control characters such as a newline."""
 
 
-def output_names(stage_path: str, outdir: str) -> tuple[str, str]:
+LAYER_FORMATS = ("auto", "usda", "usdc")
+"""Formats of the override layer: ``auto`` writes it in the input's format (usdc for a binary
+input, usda for a text one), ``usda`` and ``usdc`` force one. The root layer is always a small
+usda."""
+
+
+def layer_format_of(stage_path: str, layer_format: str = "auto") -> str:
+    """``usda`` or ``usdc``: the override layer's format for a stage (see LAYER_FORMATS)."""
+    if layer_format in ("usda", "usdc"):
+        return layer_format
+    if layer_format != "auto":
+        raise UsdiesError(f"layer format must be one of {', '.join(LAYER_FORMATS)}, not "
+                          f"{layer_format!r}")
+    ext = os.path.splitext(stage_path)[1].lower()
+    if ext in (".usdc", ".usdz"):
+        return "usdc"
+    if ext == ".usd":
+        try:
+            with open(stage_path, "rb") as f:
+                return "usdc" if f.read(8) == b"PXR-USDC" else "usda"
+        except OSError:
+            return "usda"
+    return "usda"
+
+
+def output_names(stage_path: str, outdir: str,
+                 layer_format: str = "usda") -> tuple[str, str]:
     """The root layer and the override layer written for a stage: the input's whole name with
     its USD suffix replaced (``shot010.v002.usdc`` -> ``shot010.v002.usda`` and
-    ``shot010.v002.photometric.usda``).
+    ``shot010.v002.photometric.usdc`` with `layer_format` usdc).
 
     Raises:
         UsdiesError: the name leaves nothing to call the output (``.usda``) or holds
@@ -143,13 +169,15 @@ def output_names(stage_path: str, outdir: str) -> tuple[str, str]:
                 "leaves no name for the output once its suffix is taken off")
         raise UsdiesError(f"{stage_path!r}: the stage's file name {what}; rename the stage "
                           "(outputs are named after it)")
-    return os.path.join(outdir, f"{stem}.usda"), os.path.join(outdir, f"{stem}.photometric.usda")
+    return (os.path.join(outdir, f"{stem}.usda"),
+            os.path.join(outdir, f"{stem}.photometric.{layer_format}"))
 
 
 def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = None,
                   allow_roots: tuple[str, ...] = (),
                   target: str = DEFAULT_TARGET,
-                  batch_outputs: frozenset[str] = frozenset()) -> StageReport:
+                  batch_outputs: frozenset[str] = frozenset(),
+                  layer_format: str = "auto") -> StageReport:
     """Process one stage into `outdir` (see the module notes). Never raises for bad input:
     problems are in the report.
 
@@ -160,6 +188,9 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             :data:`usdies.usd.interop.TARGETS`).
         batch_outputs: real paths of the files the rest of the batch writes: a stage any of
             whose layers is one of them (or one of its own outputs) is refused.
+        layer_format: the override layer's format (:data:`LAYER_FORMATS`): ``auto`` (the
+            input's: usdc for a binary stage, whose results are usually many), ``usda``,
+            ``usdc``.
 
     Raises:
         UsdiesError: `target` is not a known target (a usage error, not bad input).
@@ -181,7 +212,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         report.error = f"{stage_path}: cannot open the stage"
         return report
     try:
-        root_out, photo_out = output_names(stage_path, outdir)
+        root_out, photo_out = output_names(stage_path, outdir,
+                                           layer_format_of(stage_path, layer_format))
     except UsdiesError as exc:
         report.error = str(exc)
         return report
@@ -473,12 +505,13 @@ def _bake(s: LightSettings, store: TextureStore) -> str:
 _worker_stores: dict[str, TextureStore] = {}
 
 
-def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str]]) -> StageReport:
-    stage_path, outdir, roots, target, outputs = args
+def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str], str]
+                 ) -> StageReport:
+    stage_path, outdir, roots, target, outputs, layer_format = args
     store = _worker_stores.setdefault(outdir, TextureStore(os.path.abspath(outdir)))
     try:
         return process_stage(stage_path, outdir, store=store, allow_roots=roots, target=target,
-                             batch_outputs=outputs)
+                             batch_outputs=outputs, layer_format=layer_format)
     except Exception as exc:  # a bug or a USD crash in one stage must not lose the others
         return StageReport(stage=stage_path, output=None,
                            error=f"{stage_path}: internal error: {type(exc).__name__}: {exc}")
@@ -486,11 +519,12 @@ def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str]]) ->
 
 def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | None = None,
             allow_roots: tuple[str, ...] = (),
-            target: str = DEFAULT_TARGET) -> list[StageReport]:
+            target: str = DEFAULT_TARGET, layer_format: str = "auto") -> list[StageReport]:
     """Process many stages into `outdir`, in `jobs` parallel processes.
 
     `allow_roots`: folders profiles may be read from besides the stages' own; `target`: the
-    renderers the UsdLux inputs are authored for (see :func:`process_stage`).
+    renderers the UsdLux inputs are authored for; `layer_format`: the override layers' format
+    (see :func:`process_stage`).
 
     A progress bar is shown on a terminal (`progress` None: when stderr is a TTY). Reports
     come back in the order of `stages`; a stage that fails never stops the others.
@@ -506,7 +540,8 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
     refused: dict[str, str] = {}
     for s in stages:
         try:
-            for out in output_names(s, os.path.abspath(outdir)):
+            for out in output_names(s, os.path.abspath(outdir),
+                                    layer_format_of(s, layer_format)):
                 planned.setdefault(os.path.realpath(out), []).append(s)
         except UsdiesError as exc:
             refused[s] = str(exc)
@@ -522,7 +557,7 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
         if s not in refused and os.path.realpath(s) in outputs:
             refused[s] = (f"{s}: the run would write over this input (another stage's output "
                           "is named after it); choose another output folder")
-    work = [(s, outdir, tuple(allow_roots), target, outputs) for s in stages
+    work = [(s, outdir, tuple(allow_roots), target, outputs, layer_format) for s in stages
             if s not in refused]
     bar = None
     if show:
