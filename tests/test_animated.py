@@ -291,3 +291,28 @@ def test_render_at_a_time_baked_and_reference_agree(folder: Path) -> None:
     assert e[5.5] == pytest.approx(0.625 * e[1.0], rel=1e-6)
     assert main(["render", "stage", out, "-o", str(folder / "t.png"), "--time", "10",
                  "--compare"]) == 0
+
+
+def test_an_output_that_exists_only_at_some_times_is_authored(folder: Path) -> None:
+    layer, world = new_stage(folder / "shot.usda")
+    lamp = light(world, "FadeIn", inputs__color=("Color3f", Gf.Vec3f(0, 0, 0)))
+    layer.SetTimeSample(lamp.attributes["inputs:color"].path, 10.0, Gf.Vec3f(1, 1, 1))
+    layer.Save()
+    r, stage = processed(folder)
+    assert r.ok
+    prim = stage.GetPrimAtPath("/World/FadeIn")
+    # black at the default time: no intensity there; white at 10: the photometric one
+    assert at(prim, "inputs:intensity", 10.0) == pytest.approx(4.0, rel=1e-6)
+
+
+def test_results_of_controls_that_are_no_longer_animated_are_checked(folder: Path) -> None:
+    layer, world = new_stage(folder / "shot.usda")
+    light(world, "Lamp", samples={"photometric:multiplier": {1.0: 1.0, 5.0: 2.0}})
+    layer.Save()
+    processed(folder)
+    attr = layer.GetAttributeAtPath("/World/Lamp.photometric:multiplier")
+    attr.ClearInfo("timeSamples")
+    attr.default = 7.0                                 # one value now, none of the samples'
+    layer.Save()
+    found = validate_stage(Usd.Stage.Open(str(folder / "out" / "shot.usda")), builtin=False)
+    assert [e.GetIdentifier().rsplit(".", 1)[-1] for e in found] == ["BakedResultsStale"]

@@ -162,3 +162,25 @@ def test_many_variants_cost_one_switch_each(folder: Path) -> None:
     stage = open_output(folder, {"/World/Library": {"fixture": "v217"}})
     assert baked(stage, "/World/Library/Lamp").intensity == pytest.approx(
         intensity_of(SPOT, 218), rel=1e-5)
+
+
+def test_a_light_variant_set_inside_an_instance_is_left_alone(folder: Path) -> None:
+    asset = Sdf.Layer.CreateNew(str(folder / "lamp.usda"))
+    top = Sdf.PrimSpec(asset, "Lamp", Sdf.SpecifierDef, "Xform")
+    asset.defaultPrim = "Lamp"
+    shade = Sdf.PrimSpec(top, "Shade", Sdf.SpecifierDef, "Xform")
+    for name, m in (("a", 1.0), ("b", 2.0)):
+        lamp(variant(shade, "bulb", name), "Bulb", SPOT, m)
+    shade.variantSelections["bulb"] = "a"
+    asset.Save()
+    layer, world = shot(folder)
+    s = Sdf.PrimSpec(world, "Set", Sdf.SpecifierDef, "Xform")
+    for look in ("day", "night"):
+        inst = Sdf.PrimSpec(variant(s, "look", look), "L1", Sdf.SpecifierDef, "Xform")
+        inst.referenceList.Prepend(Sdf.Reference("./lamp.usda"))
+        inst.instanceable = True
+    s.variantSelections["look"] = "day"
+    layer.Save()
+    r = process_stage(str(folder / "shot.usda"), str(folder / "out"))
+    assert r.error is None, r.error
+    assert all(lr.status == "baked" for lr in r.lights) and r.lights

@@ -136,7 +136,11 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
         report.error = (f"{stage_path}: the run would write over a layer of the input; "
                         "choose another output folder")
         return report
-    roots = allowed_roots(stage)
+    try:
+        roots = allowed_roots(stage)
+    except UsdiesError as exc:   # e.g. a configuration file that does not read
+        report.error = str(exc)
+        return report
     profiles_dir = os.path.join(outdir, "profiles")
     layer = Sdf.Layer.CreateAnonymous(".usda")
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)

@@ -35,8 +35,9 @@ def _items(result: LightResult) -> list[tuple[str, str, Any]]:
     from pxr import Sdf
 
     items: list[tuple[str, str, Any]] = []
+    values = result.baked_attributes()
     for key, name in BAKED.items():
-        v = getattr(result, key)
+        v = values[name]
         if v is not None:
             items.append((name, _TYPES.get(key, "Float"),
                           Sdf.AssetPath(v) if key == "texture" else v))
@@ -62,12 +63,18 @@ def _author(layer: Any, path: str, timeline: Timeline) -> None:
 
     spec = Sdf.CreatePrimInLayer(layer, Sdf.Path(path))
     spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["ShapingAPI"]))
-    default = _items(timeline.default)
-    per_time = [(t, dict((n, v) for n, _ty, v in _items(r))) for t, r in timeline.samples]
+    default = {n: (ty, v) for n, ty, v in _items(timeline.default)}
+    per_time = [(t, {n: v for n, _ty, v in _items(r)}) for t, r in timeline.samples]
+    types = {n: ty for _t, r in timeline.samples for n, ty, _v in _items(r)}
+    types.update((n, ty) for n, (ty, _v) in default.items())
     vt = Sdf.ValueTypeNames
-    for name, type_name, value in default:
+    # every output any time has (one may exist only at some times: an intensity once a black
+    # colour brightens, a declared flux once the profile is relative)
+    for name, type_name in types.items():
         attr = Sdf.AttributeSpec(spec, name, getattr(vt, type_name))
-        attr.default = value
+        value = default[name][1] if name in default else None
+        if value is not None:
+            attr.default = value
         values = [(t, vals.get(name)) for t, vals in per_time]
         # the inputs hash is sampled at every authored time (validate checks each one)
         if values and (name == HASH or not all(_same(v, value) for _t, v in values)):
@@ -120,17 +127,15 @@ def wrapper_layer(asset: str, prim_path: str, lights: Sequence[tuple[str, Timeli
     it: an ``over`` at that path referencing the asset, and each light's results at its path
     relative to it (time samples in the asset's own time). Written in `folder`, beside the
     override layer, so that the results' asset paths hold as they are. The asset is
-    referenced by its `authored` path when that is a search-path path (it stays one), else
-    by a path relative to `folder`."""
+    referenced by its `authored` path when it is given (a search-path path: it stays one),
+    else by a path relative to `folder`."""
     from pxr import Sdf
-
-    from .instances import is_search_path
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
     with Sdf.ChangeBlock():
         top = Sdf.CreatePrimInLayer(layer, Sdf.Path(prim_path))
         top.specifier = Sdf.SpecifierOver
-        path = authored if is_search_path(authored) else relative_asset(asset, folder)
+        path = authored or relative_asset(asset, folder)
         top.referenceList.explicitItems = [Sdf.Reference(path, prim_path)]
         for rel, timeline in lights:
             _author(layer, str(Sdf.Path(prim_path).AppendPath(Sdf.Path(rel))), timeline)

@@ -405,10 +405,11 @@ def _plan_instances(instanced: dict[str, list[tuple[LightRecord, Timeline]]], ou
     for inst, recs in instanced.items():
         ref = recs[0][0].instance
         assert ref is not None
+        # one instance: one time mapping for all its lights
         content = tuple(sorted(
-            (rec.instance.relative, Timeline(tl.default, tuple(
-                (rec.instance.to_asset_time(t), r) for t, r in tl.samples), tl.animated))
-            for rec, tl in recs if rec.instance is not None))
+            (rec.instance.relative if rec.instance else "", Timeline(tl.default, tuple(
+                (ref.to_asset_time(t), r) for t, r in tl.samples), tl.animated))
+            for rec, tl in recs))
         by_asset.setdefault((ref.asset, ref.prim_path), {})[inst] = content
     wrappers: dict[str, Any] = {}
     retarget: dict[str, Any] = {}

@@ -198,10 +198,6 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
 
     controls = control_times(prim)
     stored_times = list(attr.GetTimeSamples())
-    stale = _error("BakedResultsStale", prim,
-                   f"{prim.GetPath()}: baked results are stale: the profile or a setting "
-                   "changed since they were computed (run usdies process again)",
-                   F.BAKED["inputs_hash"])
     if not stored_times:
         if controls:
             return [_error("BakedResultsNotAnimated", prim,
@@ -210,7 +206,20 @@ def _baked_current(prim: Any, _time: Any = None) -> list[Any]:
                            "results hold one value (run usdies process again)",
                            F.BAKED["inputs_hash"])]
         now = current(s)
-        return [stale] if now is not None and now != stored else []
+        if now is not None and now != stored:
+            return [_error("BakedResultsStale", prim,
+                           f"{prim.GetPath()}: baked results are stale: the profile or a "
+                           "setting changed since they were computed (run usdies process "
+                           "again)", F.BAKED["inputs_hash"])]
+        return []
+    if not controls:   # processed animated, the controls no longer are: every sample must
+        now = current(s)   # agree with the controls' one value
+        if now is not None and any(now != attr.Get(t) for t in stored_times):
+            return [_error("BakedResultsStale", prim,
+                           f"{prim.GetPath()}: baked results are stale: they were computed "
+                           "for animated controls that no longer are (run usdies process "
+                           "again)", F.BAKED["inputs_hash"])]
+        return []
     new = sorted(set(controls) - set(stored_times))
     if new:
         return [_error("BakedResultsNotAnimated", prim,

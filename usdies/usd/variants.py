@@ -90,6 +90,8 @@ def walk_variants(stage: Any, root: Any, visit: Callable[[Any, tuple[Selection, 
 
     def pending_sets(top: Any, done: set[tuple[str, str]]) -> Iterator[tuple[Any, str]]:
         for p in Usd.PrimRange(top, Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)):
+            if p.IsInstance() or p.IsInstanceProxy():   # nothing in an instance can change
+                continue
             for name in light_variant_sets(p):
                 if (str(p.GetPath()), name) not in done:
                     yield p, name
