@@ -31,6 +31,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -502,4 +503,21 @@ def _write_image(path: str, texels: FloatArray, dtype: str, meta: dict[str, str]
     with temporary_beside(path) as tmp:
         if not oiio.ImageBufAlgo.make_texture(oiio.MakeTxTexture, buf, tmp, config):
             raise UsdiesError(f"{path}: cannot make a texture: {oiio.geterror()}")
+        _fixed_dates(tmp)
         publish(tmp, path, sync=False)
+
+
+_TIFF_DATE = re.compile(rb"\d{4}:\d\d:\d\d \d\d:\d\d:\d\d")
+
+
+def _fixed_dates(path: str) -> None:
+    """The same inputs give the same bytes: the texture maker stamps its mip levels' TIFF
+    DateTime tags and the XMP CreateDate with the clock (the first level carries the fixed
+    date usdies sets); every such date is set to that fixed date, of the same length, which
+    keeps every offset in the file and so the file valid."""
+    with open(path, "rb") as f:
+        data = f.read()
+    fixed = _TIFF_DATE.sub(_FIXED_DATETIME.encode(), data)
+    if fixed != data:
+        with open(path, "wb") as f:
+            f.write(fixed)
