@@ -50,23 +50,13 @@ class InstanceRef(NamedTuple):
         return (t - self.offset) / self.scale
 
 
-def instance_ref(prim: Any) -> InstanceRef | None:
-    """The single instance a light (an instance proxy) lives in and the one reference that
-    instance is made of; None when the light is in nested instances or its instance is made
-    otherwise (several or no references, payloads, an asset not on disk)."""
+def instance_ref(inst: Any) -> InstanceRef | None:
+    """The one reference an instance prim is made of (`relative` left empty: each light fills
+    in its own); None when the instance is made otherwise (several or no references,
+    payloads, an asset not on disk). Lights in nested instances are not the caller's to ask
+    about: they are de-instanced."""
     from pxr import Usd
 
-    if not prim.IsInstanceProxy():
-        return None
-    instances = []
-    p = prim.GetParent()
-    while p and not p.IsPseudoRoot():
-        if p.IsInstance():
-            instances.append(p)
-        p = p.GetParent()
-    if len(instances) != 1:
-        return None
-    inst = instances[0]
     if inst.HasAuthoredPayloads():
         return None
     arcs = Usd.PrimCompositionQuery.GetDirectReferences(inst).GetCompositionArcs()
@@ -79,14 +69,13 @@ def instance_ref(prim: Any) -> InstanceRef | None:
     offset = arc.GetTargetNode().mapToRoot.Evaluate().timeOffset
     if offset.scale == 0:
         return None
-    rel = prim.GetPath().MakeRelativePath(inst.GetPath())
     _editor, item = arc.GetIntroducingListEditor()
     authored = str(getattr(item, "assetPath", "") or "")
     intro = arc.GetIntroducingLayer()
     if not is_search_path(authored) or (intro is not None and intro.realPath and os.path.exists(
             os.path.join(os.path.dirname(intro.realPath), authored))):
         authored = ""     # anchored to its layer (or found beside it): rewritten relative
-    return InstanceRef(str(inst.GetPath()), str(rel), str(layer.realPath),
+    return InstanceRef(str(inst.GetPath()), "", str(layer.realPath),
                        str(arc.GetTargetPrimPath()), float(offset.offset), float(offset.scale),
                        authored)
 

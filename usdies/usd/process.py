@@ -343,23 +343,32 @@ def _is_light(prim: Any) -> bool:
 
 
 def _record(prim: Any, selections: tuple[Selection, ...], timed: bool,
-            memo: dict[Any, LightSettings]) -> LightRecord:
+            memo: dict[Any, LightSettings],
+            arcs: dict[str, InstanceRef | None]) -> LightRecord:
     if not timed:   # a stage without a single time sample: the default time is all there is
         key = LightKey(read_light(prim, timed=False), (), ())
         intensity = None
     else:
         key = LightKey(*read_timeline(prim, memo))
         intensity = prim.GetAttribute("inputs:intensity")
-    instances = []
+    found = []
     if prim.IsInstanceProxy():
         p = prim.GetParent()
         while p and not p.IsPseudoRoot():
             if p.IsInstance():
-                instances.append(variant_path(str(p.GetPath()), selections))
+                found.append(p)
             p = p.GetParent()
+    ref = None
+    if len(found) == 1 and not selections:   # one instance: it may stay instanced
+        path = str(found[0].GetPath())
+        if path not in arcs:   # one composition query per instance, not per light
+            arcs[path] = instance_ref(found[0])
+        base = arcs[path]
+        if base is not None:
+            ref = base._replace(relative=str(prim.GetPath().MakeRelativePath(found[0].GetPath())))
     return LightRecord(variant_path(str(prim.GetPath()), selections), key,
-                       intensity.GetNumTimeSamples() if intensity else 0, tuple(instances),
-                       instance_ref(prim) if instances and not selections else None)
+                       intensity.GetNumTimeSamples() if intensity else 0,
+                       tuple(variant_path(str(p.GetPath()), selections) for p in found), ref)
 
 
 def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
@@ -370,6 +379,7 @@ def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
     timed = stage_is_animated(stage)
     memo: dict[Any, LightSettings] = {}
+    arcs: dict[str, InstanceRef | None] = {}
     records: list[LightRecord] = []
     roots: list[str] = []
     it = iter(Usd.PrimRange.Stage(stage, predicate))
@@ -380,11 +390,11 @@ def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
             it.PruneChildren()   # read below, once per variant (the prim itself included)
             continue
         if _is_light(prim):
-            records.append(_record(prim, (), timed, memo))
+            records.append(_record(prim, (), timed, memo, arcs))
 
     def visit(prim: Any, selections: tuple[Selection, ...]) -> None:
         if _is_light(prim):
-            records.append(_record(prim, selections, timed, memo))
+            records.append(_record(prim, selections, timed, memo, arcs))
 
     switches = sum(walk_variants(stage, stage.GetPrimAtPath(p), visit) for p in roots)
     return records, switches
