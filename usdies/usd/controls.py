@@ -142,14 +142,29 @@ def read_light(prim: Any, time: float | None = None, *, timed: bool = True) -> L
     (layout, tolerance) are read at the default time: one bake serves every frame. `timed`
     False says the stage has no time samples at all (no value clips either), which saves
     asking each control for them."""
+    return settings_of(prim, light_values(prim, time, timed=timed))
+
+
+def light_values(prim: Any, time: float | None = None, *, timed: bool = True
+                 ) -> dict[str, Any]:
+    """The prim's authored attributes' values at the default time (name -> value; None where
+    only time samples are authored), the controls at `time` (see :func:`read_light`)."""
     from pxr import Usd
 
-    code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
-    values = {a.GetName(): a.Get() for a in prim.GetAuthoredAttributes()}
-    for name in CONTROL_ATTRIBUTES if timed else ():  # also where only a value clip has them
-        attr = prim.GetAttribute(name)
-        if attr and (name in values or attr.GetNumTimeSamples()):
-            values[name] = attr.Get(code)
+    attrs = prim.GetAuthoredAttributes()   # (map: no Python line per attribute)
+    values = dict(zip(map(Usd.Attribute.GetName, attrs), map(Usd.Attribute.Get, attrs),
+                      strict=True))
+    if timed:
+        code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
+        for name in CONTROL_ATTRIBUTES:  # also where only a value clip has them
+            attr = prim.GetAttribute(name)
+            if attr and (name in values or attr.GetNumTimeSamples()):
+                values[name] = attr.Get(code)
+    return values
+
+
+def settings_of(prim: Any, values: dict[str, Any]) -> LightSettings:
+    """The light's settings from :func:`light_values`."""
     return _settings(prim, values, _color_space(prim, values))
 
 
