@@ -10,6 +10,15 @@ baking every distinct profile once (into an empty texture store each run), and t
 The last line of output is one JSON object with the figures, including ``ratio_vs_sdf_floor``.
 
     .venv/bin/python benchmarks/stage.py [--lights N] [--profiles K] [--runs R] [--quick]
+    .venv/bin/python benchmarks/stage.py --big 50000,100000 [--profiles 200]
+
+Each run of the main case also validates the output (``usdies validate``: USD's validators and
+usdies', the stage opened) and reruns the processor with nothing changed, side by side:
+``validate_vs_process`` and ``rerun_vs_process`` are their medians over the first run's.
+
+``--big``: for each size, a first run, a no-change rerun and a validation, each in a process
+of its own, with the wall time and the peak resident memory of that process; the memory per
+light is the peak less that of a process that only imported usdies and pxr (``baseline``).
 
 Animated: the same 1,000 lights processed unanimated and with ``photometric:multiplier``
 keyed at every frame (10 flicker phases, so 10 distinct timelines), side by side with the
@@ -65,6 +74,8 @@ def make_stage(path: Path, profiles: list[Path], lights: int) -> None:
 
     layer = Sdf.Layer.CreateNew(str(path))
     layer.defaultPrim = "World"
+    layer.pseudoRoot.SetInfo("metersPerUnit", 1.0)   # (USD's validators want both)
+    layer.pseudoRoot.SetInfo("upAxis", "Y")
     with Sdf.ChangeBlock():
         world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
         for i in range(lights):
@@ -235,19 +246,99 @@ def variant_case(work: Path, profile: Path, variants: int) -> dict[str, object]:
     return result
 
 
+def validate(stage: Path) -> list[str]:
+    """What ``usdies validate`` does: open the stage, run USD's and usdies' validators; the
+    errors (findings of the Error kind), as text."""
+    from pxr import Usd, UsdValidation
+
+    from usdies.usd.validators import validate_stage
+
+    found = validate_stage(Usd.Stage.Open(str(stage)))
+    return [e.GetMessage() for e in found
+            if e.GetType() == UsdValidation.ValidationErrorType.Error
+            and "FileExtension" not in e.GetIdentifier()]
+
+
+def child(phase: str, stage: str, out: str) -> int:
+    """One phase of --big in this process: prints {"s": wall time, "peak_mb": peak RSS}."""
+    import resource
+
+    t0 = time.perf_counter()
+    if phase in ("process", "rerun"):
+        report = process_stage(stage, out)
+        if not report.ok:
+            print(json.dumps(report.to_json())[:2000], file=sys.stderr)
+            return 1
+    elif phase == "validate":
+        errors = validate(Path(out) / Path(stage).name)
+        if errors:
+            print(errors[:5], file=sys.stderr)
+            return 1
+    elapsed = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024   # KiB on Linux
+    print(json.dumps({"s": round(elapsed, 3), "peak_mb": round(peak, 1)}))
+    return 0
+
+
+def big_case(work: Path, sizes: list[int], profiles: int) -> dict[str, object]:
+    import subprocess
+
+    def phase(name: str, stage: Path, out: Path) -> dict[str, float]:
+        r = subprocess.run([sys.executable, __file__, "--child", name, str(stage), str(out)],
+                           capture_output=True, text=True)
+        if r.returncode:
+            raise SystemExit(f"{name} failed: {r.stdout[-2000:]}{r.stderr[-2000:]}")
+        return json.loads(r.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
+
+    files = make_profiles(work / "profiles", profiles)
+    base = phase("baseline", work, work)["peak_mb"]
+    result: dict[str, object] = {"profiles": profiles, "baseline_peak_mb": base}
+    for n in sizes:
+        stage = work / f"big{n}.usda"
+        print(f"  {n} lights: writing the stage", file=sys.stderr, flush=True)
+        make_stage(stage, files, n)
+        out = work / f"big_out{n}"
+        row: dict[str, float] = {}
+        for name in ("process", "rerun", "validate"):
+            print(f"  {n} lights: {name}", file=sys.stderr, flush=True)
+            got = phase(name, stage, out)
+            row[f"{name}_s"] = got["s"]
+            row[f"{name}_peak_mb"] = got["peak_mb"]
+            row[f"{name}_kb_per_light"] = round((got["peak_mb"] - base) * 1024 / n, 2)
+            row[f"{name}_us_per_light"] = round(got["s"] / n * 1e6, 1)
+        row["rerun_vs_process"] = round(row["rerun_s"] / row["process_s"], 3)
+        row["validate_vs_process"] = round(row["validate_s"] / row["process_s"], 3)
+        result[str(n)] = row
+        print(f"{n} lights: process {row['process_s']} s ({row['process_peak_mb']} MB), "
+              f"rerun {row['rerun_s']} s, validate {row['validate_s']} s "
+              f"({row['validate_peak_mb']} MB)")
+        shutil.rmtree(out)
+        stage.unlink()
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
+    if argv is None and sys.argv[1:2] == ["--child"]:
+        return child(*sys.argv[2:5])
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--lights", type=int, default=10_000)
     ap.add_argument("--profiles", type=int, default=100)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="smaller animated and variant cases")
+    ap.add_argument("--big", help="comma-separated light counts: time and memory of a first "
+                                  "run, a rerun and a validation each (e.g. 50000,100000)")
     args = ap.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="usdies-stage-bench-"))
     try:
+        if args.big:
+            big = big_case(work, [int(x) for x in args.big.split(",")],
+                           200 if args.profiles == 100 else args.profiles)
+            print(json.dumps({"benchmark": "stage-big", **big}))
+            return 0
         profiles = make_profiles(work / "profiles", args.profiles)
         stage = work / "city.usda"
         make_stage(stage, profiles, args.lights)
-        ours, floor, baked = [], [], []
+        ours, floor, baked, reruns, validations = [], [], [], [], []
         for run in range(args.runs):
             out = work / f"out{run}"
             t0 = time.perf_counter()
@@ -258,6 +349,15 @@ def main(argv: list[str] | None = None) -> int:
                 return 1
             baked.append(report.profiles_baked)
             floor.append(sdf_floor(work / f"floor{run}.usda", out / "city.photometric.usda"))
+            t0 = time.perf_counter()
+            assert process_stage(str(stage), str(out)).ok
+            reruns.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            errors = validate(out / "city.usda")
+            validations.append(time.perf_counter() - t0)
+            if errors:
+                print(errors[:5], file=sys.stderr)
+                return 1
             shutil.rmtree(out)
         ratios = [a / b for a, b in zip(ours, floor, strict=True)]
         result = {
@@ -269,13 +369,21 @@ def main(argv: list[str] | None = None) -> int:
             "process_s_median": round(statistics.median(ours), 3),
             "sdf_floor_s_median": round(statistics.median(floor), 3),
             "ratio_vs_sdf_floor": round(statistics.median(ratios), 3),
+            "rerun_s_median": round(statistics.median(reruns), 3),
+            "validate_s_median": round(statistics.median(validations), 3),
+            "rerun_vs_process": round(statistics.median(
+                [a / b for a, b in zip(reruns, ours, strict=True)]), 3),
+            "validate_vs_process": round(statistics.median(
+                [a / b for a, b in zip(validations, ours, strict=True)]), 3),
             "runs": args.runs,
         }
         n = 200 if args.quick else 1000
         result.update(animated_case(work, profiles[0], n, n))
         result.update(variant_case(work, profiles[0], n))
         print(f"{args.lights} lights, {args.profiles} profiles: process "
-              f"{result['process_s_median']} s, Sdf floor {result['sdf_floor_s_median']} s")
+              f"{result['process_s_median']} s, Sdf floor {result['sdf_floor_s_median']} s, "
+              f"no-change rerun {result['rerun_s_median']} s, validate "
+              f"{result['validate_s_median']} s")
         print(f"animated {n} lights x {n} frames: {result['animated_s']} s against "
               f"{result['unanimated_s']} s unanimated; samples floor {result['samples_floor_s']} s")
         print(f"{n} variants: {result['variants_s']} s against "

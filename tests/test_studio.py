@@ -245,6 +245,46 @@ def test_ar_search_paths_are_allowed_by_default(tmp_path: Path, library: Path) -
     assert doc["ok"] and doc["stages"][0]["lights"][0]["status"] == "baked"
 
 
+def test_an_output_folder_published_elsewhere_still_finds_a_search_path_input(
+        tmp_path: Path, library: Path) -> None:
+    """A shot under the studio's Ar search path is named by its search-path form in the
+    processed stage (not a ../ path pinned to this disk), so the output folder copied to
+    another place still composes the input and its profile; outside the search path the
+    input stays relative."""
+    import subprocess
+    import sys
+
+    studio = library.parent
+    shot = stage_file(studio / "shots" / "sh010" / "sh010.lighting.v003.usda",
+                      {"L": {"photometric:file": (vt.Asset, Sdf.AssetPath("lib/spot.ies"))}})
+    env = {**os.environ, "PXR_AR_DEFAULT_SEARCH_PATH": str(studio)}
+    out = tmp_path / "farm" / "out"
+    r = subprocess.run([sys.executable, "-m", "usdies", "process", str(shot), "-o", str(out),
+                        "-q"], env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    root = Sdf.Layer.FindOrOpen(str(out / "sh010.lighting.v003.usda"))
+    assert list(root.subLayerPaths) == ["./sh010.lighting.v003.photometric.usda",
+                                        "shots/sh010/sh010.lighting.v003.usda"]
+    published = tmp_path / "elsewhere" / "deep" / "published"
+    shutil.copytree(out, published)
+    shutil.rmtree(out)
+    probe = ("import sys, usdies; from pxr import Usd; "
+             "s = Usd.Stage.Open(sys.argv[1]); p = s.GetPrimAtPath('/World/L'); "
+             "print(p.GetAttribute('photometric:baked:intensity').Get(), "
+             "p.GetAttribute('photometric:file').Get().resolvedPath)")
+    r = subprocess.run([sys.executable, "-c", probe,
+                        str(published / "sh010.lighting.v003.usda")],
+                       env=env, capture_output=True, text=True, timeout=300)
+    intensity, resolved = r.stdout.split()
+    assert float(intensity) > 0 and os.path.realpath(resolved) == str(
+        (library / "spot.ies").resolve())
+    # not under the search path: relative to the output folder, as before
+    local = stage_file(tmp_path / "local" / "shot.usda", {"L": {}})
+    assert process_stage(str(local), str(tmp_path / "local_out")).ok
+    root = Sdf.Layer.FindOrOpen(str(tmp_path / "local_out" / "shot.usda"))
+    assert list(root.subLayerPaths)[1] == "../local/shot.usda"
+
+
 # -- 8. adopting existing IES lights -------------------------------------------------------------
 @pytest.mark.parametrize(("light_type", "normalize", "ies_normalize"), [
     ("SphereLight", True, False), ("SphereLight", False, True), ("DiskLight", True, False),
@@ -333,3 +373,88 @@ def test_a_binary_stage_gets_a_binary_override_layer(tmp_path: Path) -> None:
             f"/World/L{k}")) or S.baked(a.GetPrimAtPath(f"/World/L{k}")).intensity == \
             pytest.approx(S.baked(b.GetPrimAtPath(f"/World/L{k}")).intensity)
     assert validate_stage(a, builtin=False) == []
+
+
+# -- 9. big stages: validating costs no more than processing; progress per light -------------------
+def many_lights(path: Path, count: int) -> Path:
+    """`count` lights over three profiles, a third of them in mask mode."""
+    files = ["gallery_spot_15.ies", "gallery_flood_36.ies", "street_type2.ies"]
+    return stage_file(path, {f"L{k:05d}": {
+        "photometric:file": (vt.Asset, Sdf.AssetPath(f"./profiles/{files[k % 3]}")),
+        **({"photometric:mode": (vt.Token, "mask"), "photometric:desiredFlux": (vt.Float, 800.0)}
+           if k % 3 == 0 else {})} for k in range(count)})
+
+
+def test_validating_a_light_runs_less_python_than_processing_it(tmp_path: Path) -> None:
+    """Per light (the difference between 300 and 100 lights), validating the output of a
+    no-change rerun runs fewer Python lines than the rerun: each light's controls are read
+    once for all seven validators (they were read four times, and each profile's file once
+    per light), so validating no longer costs several processings (issue 12, item 9)."""
+    from scaling import python_lines
+
+    counts = {}
+    for n in (100, 300):
+        stage = many_lights(tmp_path / str(n) / "city.usda", n)
+        out = tmp_path / str(n) / "out"
+        assert process_stage(str(stage), str(out)).ok   # the textures exist: a rerun
+        processing = python_lines(lambda s=stage, o=out: process_stage(str(s), str(o)))
+        opened = Usd.Stage.Open(str(out / "city.usda"))
+        found: list[Any] = []
+        validating = python_lines(
+            lambda o=opened: found.extend(validate_stage(o, builtin=False)))
+        assert found == []
+        counts[n] = (processing, validating)
+    process_per_light = (counts[300][0] - counts[100][0]) / 200
+    validate_per_light = (counts[300][1] - counts[100][1]) / 200
+    assert validate_per_light < process_per_light, (validate_per_light, process_per_light)
+
+
+def test_validation_finds_a_stale_light_among_many_and_leaves_threads_as_they_were(
+        tmp_path: Path) -> None:
+    from pxr import Work
+
+    stage = many_lights(tmp_path / "city.usda", 60)
+    assert process_stage(str(stage), str(tmp_path / "out")).ok
+    opened = Usd.Stage.Open(str(tmp_path / "out" / "city.usda"))
+    opened.SetEditTarget(opened.GetSessionLayer())     # edited in memory only
+    opened.GetPrimAtPath("/World/L00031").CreateAttribute(
+        "photometric:multiplier", vt.Float).Set(2.0)
+    limit = Work.GetConcurrencyLimit()
+    errors = validate_stage(opened)
+    assert Work.GetConcurrencyLimit() == limit
+    stale = [e for e in errors if e.GetName().endswith("BakedResultsStale")]
+    assert [str(site.GetProperty().GetPath()) for e in stale for site in e.GetSites()] == \
+        ["/World/L00031.photometric:baked:inputsHash"]
+
+
+def test_long_stages_report_progress_per_light(tmp_path: Path) -> None:
+    from usdies.usd.process import PROGRESS_EVERY
+
+    count = 2 * PROGRESS_EVERY + 500
+    stage = many_lights(tmp_path / "city.usda", count)
+    events: list[tuple[str, str, int, int]] = []
+    assert process_stage(str(stage), str(tmp_path / "out"),
+                         progress=lambda *e: events.append(e)).ok
+    phases = list(dict.fromkeys(p for _s, p, _d, _t in events))
+    assert phases == ["reading", "computing", "authoring", "writing"]
+    for phase in phases:
+        done = [d for _s, p, d, _t in events if p == phase]
+        assert done == sorted(done) and done[-1] == count      # ends at every light
+        assert len(done) <= count // PROGRESS_EVERY + 2          # throttled, not per light
+    reading = [d for _s, p, d, _t in events if p == "reading"]
+    assert reading[:2] == [PROGRESS_EVERY, 2 * PROGRESS_EVERY]  # while still finding them
+    assert {s for s, *_ in events} == {str(stage)}
+
+
+def test_the_progress_bar_counts_lights_from_worker_processes(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from usdies.usd.process import PROGRESS_EVERY
+
+    a = many_lights(tmp_path / "a" / "a.usda", PROGRESS_EVERY + 200)
+    b = many_lights(tmp_path / "b" / "b.usda", 10)
+    reports = process([str(a), str(b)], str(tmp_path / "out"), jobs=2, progress=True)
+    assert all(r.ok for r in reports)
+    err = capsys.readouterr().err
+    assert "a.usda: authoring" in err and "light" in err     # the long stage, per light
+    assert "b.usda" not in err                                # a short one shows no light bar
+    assert "2/2" in err                                        # and the stages bar

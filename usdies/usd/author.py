@@ -13,7 +13,7 @@ override layer; everything else stays instanced.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from .._atomic import publish, temporary_beside
@@ -84,12 +84,14 @@ def _author(layer: Any, path: str, timeline: Timeline) -> None:
 
 
 def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
-                   source_name: str, retarget: dict[str, Any] | None = None) -> Any:
+                   source_name: str, retarget: dict[str, Any] | None = None, *,
+                   tick: Callable[[int], None] | None = None, every: int = 1000) -> Any:
     """An anonymous layer with every light's results: `lights` are (spec path, timeline,
     instances above the light); the spec path may hold variant selections
     (``/Set{look=warm}Lamp``: the results go inside that variant). Lights sharing one
     timeline object share one template spec. `retarget`: instance path -> the Sdf.Reference
-    (to a wrapper of its asset) that replaces its references, keeping it instanced."""
+    (to a wrapper of its asset) that replaces its references, keeping it instanced.
+    `tick(n)`: called with the lights authored so far, every `every` lights."""
     from pxr import Sdf
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
@@ -103,7 +105,9 @@ def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
         templates = Sdf.Layer.CreateAnonymous(".usda")
         made: dict[int, str] = {}
         parents: set[str] = set()
-        for path, result, _i in sorted(lights, key=lambda r: r[0]):
+        for n, (path, result, _i) in enumerate(sorted(lights, key=lambda r: r[0])):
+            if tick is not None and n % every == 0:
+                tick(n)
             if id(result) not in made:
                 made[id(result)] = f"/T{len(made)}"
                 _author(templates, made[id(result)], result)
@@ -116,6 +120,8 @@ def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
                 _author(layer, path, result)
             else:
                 Sdf.CopySpec(templates, made[id(result)], layer, spec_path)
+    if tick is not None:
+        tick(len(lights))
     layer.documentation = (f"Photometric results baked by usdies {__version__} from "
                            f"{source_name}. Generated: do not edit.")
     return layer
@@ -156,9 +162,32 @@ def root_layer(source_root: Any, stage_path: str, override_path: str, outdir: st
             root.pseudoRoot.SetInfo(key, source_root.pseudoRoot.GetInfo(key))
     root.documentation = f"usdies output for {os.path.basename(stage_path)}"
     root.subLayerPaths.append("./" + os.path.basename(override_path))
-    root.subLayerPaths.append(relative_asset(
+    root.subLayerPaths.append(input_asset_path(
         os.path.abspath(source_root.realPath or stage_path), outdir))
     return root
+
+
+def input_asset_path(stage_file: str, outdir: str) -> str:
+    """How the processed stage names its input: by the search-path form Ar resolves when the
+    input lies under a folder of Ar's default search path (``PXR_AR_DEFAULT_SEARCH_PATH``;
+    ``shots/shot010.usda``), so that a published output folder finds it wherever that search
+    path points; else relative to the output folder (``../shot010.usda``)."""
+    from pxr import Ar
+
+    real = os.path.realpath(stage_file)
+    for folder in os.environ.get("PXR_AR_DEFAULT_SEARCH_PATH", "").split(os.pathsep):
+        if not folder:
+            continue
+        root = os.path.realpath(folder)
+        if not real.startswith(root.rstrip(os.sep) + os.sep):
+            continue
+        candidate = os.path.relpath(real, root).replace(os.sep, "/")
+        if os.path.exists(os.path.join(outdir, candidate)):
+            continue   # it would be found beside the output first
+        resolved = str(Ar.GetResolver().Resolve(candidate))
+        if resolved and os.path.realpath(resolved) == real:
+            return candidate
+    return relative_asset(stage_file, outdir)
 
 
 def export_if_changed(layer: Any, path: str) -> None:

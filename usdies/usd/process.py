@@ -22,6 +22,7 @@ settings and inputs hash), :mod:`.assets` (profiles through Ar, allowed roots), 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple
 
@@ -44,7 +45,22 @@ from .schema import API_NAME, FILE
 from .store import TextureStore, prepare_output
 from .variants import Selection, light_variant_sets, variant_path, walk_variants
 
-__all__ = ["LightReport", "StageReport", "process", "process_stage"]
+__all__ = ["LightReport", "Progress", "StageReport", "process", "process_stage",
+           "shard_of"]
+
+Progress = Callable[[str, str, int, int], None]
+"""``progress(stage, phase, done, total)``: how far a stage is, in lights. `phase` is
+``"reading"`` (the lights' controls; `total` 0 while they are still being found),
+``"computing"`` (results per light), ``"authoring"`` (the override layer) or ``"writing"``
+(the layers, `done` 0 until written). Called at each phase's start and end and every
+:data:`PROGRESS_EVERY` lights."""
+
+PROGRESS_EVERY = 1000
+"""Lights between two progress calls."""
+
+
+def _no_progress(_stage: str, _phase: str, _done: int, _total: int) -> None:
+    return None
 
 
 @dataclass
@@ -177,7 +193,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
                   allow_roots: tuple[str, ...] = (),
                   target: str = DEFAULT_TARGET,
                   batch_outputs: frozenset[str] = frozenset(),
-                  layer_format: str = "auto") -> StageReport:
+                  layer_format: str = "auto",
+                  progress: Progress | None = None) -> StageReport:
     """Process one stage into `outdir` (see the module notes). Never raises for bad input:
     problems are in the report.
 
@@ -191,6 +208,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         layer_format: the override layer's format (:data:`LAYER_FORMATS`): ``auto`` (the
             input's: usdc for a binary stage, whose results are usually many), ``usda``,
             ``usdc``.
+        progress: called as the stage's lights are read, computed and authored
+            (:data:`Progress`), for a per-light progress bar on long stages.
 
     Raises:
         UsdiesError: `target` is not a known target (a usage error, not bad input).
@@ -244,7 +263,11 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     # them is authored at, in every variant that holds photometric lights; each distinct set
     # of controls has its profile read and baked (once per content and settings) when first
     # seen
-    records, report.variant_switches = _read_lights(stage)
+    tick = progress or _no_progress
+    records, report.variant_switches = _read_lights(
+        stage, lambda n: tick(stage_path, "reading", n, 0))
+    total = len(records)
+    tick(stage_path, "reading", total, total)
     shas: dict[LightSettings, str | LightError] = {}
     for rec in records:
         for s in (rec.key.default, *(st for _t, st in rec.key.samples)):
@@ -268,7 +291,9 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     distinct: set[tuple[str, str, float]] = set()
     seen: dict[int, list[str]] = {}
     instanced: dict[str, list[tuple[LightRecord, Timeline]]] = {}
-    for rec in records:
+    for done, rec in enumerate(records):
+        if done % PROGRESS_EVERY == 0:
+            tick(stage_path, "computing", done, total)
         path, key = rec.spec_path, rec.key
         if key not in timelines:
             timelines[key] = _timeline(key, computed)
@@ -304,8 +329,12 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     report.instances_kept = len(retarget)
     report.instances_deinstanced = len(deinstanced) + len(
         {i for _p, _t, inst in lights for i in inst} - set(deinstanced))
-    layer = override_layer(lights, os.path.basename(stage_path), retarget)
+    tick(stage_path, "computing", total, total)
+    layer = override_layer(lights, os.path.basename(stage_path), retarget,
+                           tick=lambda n: tick(stage_path, "authoring", n, len(lights)),
+                           every=PROGRESS_EVERY)
     root = root_layer(stage.GetRootLayer(), stage_path, photo_out, outdir)
+    tick(stage_path, "writing", 0, total)
     try:
         for name, wrapper in wrappers.items():
             export_if_changed(wrapper, os.path.join(outdir, name))
@@ -318,8 +347,47 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         reason = "No space left on device" if "No space left" in str(exc) else _tf_message(exc)
         report.error = f"{root_out}: cannot write the output: {reason}"
         return report
+    tick(stage_path, "writing", total, total)
     report.output = root_out
     return report
+
+
+class _Bars:
+    """The progress bars on a terminal: stages done, and the lights of the stage under way
+    (shown for stages of more than :data:`PROGRESS_EVERY` lights)."""
+
+    def __init__(self, stages: int) -> None:
+        import sys
+
+        from tqdm import tqdm
+
+        self._tqdm = tqdm
+        self.stages = tqdm(total=stages, unit="stage", file=sys.stderr, position=0)
+        self.bar: Any = None
+        self.desc = ""
+
+    def lights(self, stage: str, phase: str, done: int, total: int) -> None:
+        import sys
+
+        if max(done, total) < PROGRESS_EVERY:
+            return
+        if self.bar is None:
+            self.bar = self._tqdm(unit="light", file=sys.stderr, position=1, leave=False)
+        desc = f"{os.path.basename(stage)}: {phase}"
+        if desc != self.desc:
+            self.desc = desc
+            self.bar.reset(total=total or None)
+            self.bar.set_description(desc, refresh=False)
+        self.bar.n = done
+        self.bar.refresh()
+
+    def stage_done(self) -> None:
+        self.stages.update()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        self.stages.close()
 
 
 class LightRecord(NamedTuple):
@@ -371,9 +439,11 @@ def _record(prim: Any, selections: tuple[Selection, ...], timed: bool,
                        tuple(variant_path(str(p.GetPath()), selections) for p in found), ref)
 
 
-def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
+def _read_lights(stage: Any, tick: Callable[[int], None]
+                 ) -> tuple[list[LightRecord], int]:
     """Every photometric light of the stage (instance proxies included), those under a prim
-    with a light variant set once per variant combination; and the variant switches made."""
+    with a light variant set once per variant combination; and the variant switches made.
+    `tick(n)` is called with the lights read so far, every :data:`PROGRESS_EVERY` lights."""
     from pxr import Usd
 
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
@@ -391,10 +461,14 @@ def _read_lights(stage: Any) -> tuple[list[LightRecord], int]:
             continue
         if _is_light(prim):
             records.append(_record(prim, (), timed, memo, arcs))
+            if len(records) % PROGRESS_EVERY == 0:
+                tick(len(records))
 
     def visit(prim: Any, selections: tuple[Selection, ...]) -> None:
         if _is_light(prim):
             records.append(_record(prim, selections, timed, memo, arcs))
+            if len(records) % PROGRESS_EVERY == 0:
+                tick(len(records))
 
     switches = sum(walk_variants(stage, stage.GetPrimAtPath(p), visit) for p in roots)
     return records, switches
@@ -516,31 +590,64 @@ def _bake(s: LightSettings, store: TextureStore) -> str:
 _worker_stores: dict[str, TextureStore] = {}
 
 
+_worker_progress: list[Progress] = []
+"""In a worker process: where its stages' progress goes (the parent's queue), if anywhere."""
+
+
+def _init_worker(queue: Any) -> None:
+    _worker_progress[:] = [lambda *event: queue.put(event)] if queue is not None else []
+
+
 def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str], str]
                  ) -> StageReport:
     stage_path, outdir, roots, target, outputs, layer_format = args
     store = _worker_stores.setdefault(outdir, TextureStore(os.path.abspath(outdir)))
     try:
         return process_stage(stage_path, outdir, store=store, allow_roots=roots, target=target,
-                             batch_outputs=outputs, layer_format=layer_format)
+                             batch_outputs=outputs, layer_format=layer_format,
+                             progress=_worker_progress[0] if _worker_progress else None)
     except Exception as exc:  # a bug or a USD crash in one stage must not lose the others
         return StageReport(stage=stage_path, output=None,
                            error=f"{stage_path}: internal error: {type(exc).__name__}: {exc}")
 
 
+def shard_of(stage_path: str, shards: int) -> int:
+    """The shard (1 to `shards`) a stage belongs to: from its output's name (the input's whole
+    file name), so that it is the same on every machine whatever the folder the stage is
+    mounted at, and two stages that would write one output (refused) share a shard."""
+    import hashlib
+
+    name = os.path.basename(stage_path)
+    return int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "big") % shards + 1
+
+
 def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | None = None,
             allow_roots: tuple[str, ...] = (),
-            target: str = DEFAULT_TARGET, layer_format: str = "auto") -> list[StageReport]:
+            target: str = DEFAULT_TARGET, layer_format: str = "auto",
+            shard: tuple[int, int] = (1, 1)) -> list[StageReport]:
     """Process many stages into `outdir`, in `jobs` parallel processes.
 
     `allow_roots`: folders profiles may be read from besides the stages' own; `target`: the
     renderers the UsdLux inputs are authored for; `layer_format`: the override layers' format
-    (see :func:`process_stage`).
+    (see :func:`process_stage`). `shard` ``(i, n)``: process only the stages of shard `i` of
+    `n` (:func:`shard_of`); the outputs are planned over all of `stages` all the same, so
+    that shards of one list run on many machines into one folder refuse exactly what one run
+    of the whole list would.
 
     A progress bar is shown on a terminal (`progress` None: when stderr is a TTY). Reports
-    come back in the order of `stages`; a stage that fails never stops the others.
+    come back in the order of `stages` (those of the shard); a stage that fails never stops
+    the others.
+
+    Raises:
+        UsdiesError: a usage error (an unknown target, `jobs` < 1, a shard outside 1..n).
     """
     import sys
+
+    index, shards = shard
+    if not (shards >= 1 and 1 <= index <= shards):
+        raise UsdiesError(f"shard {index}/{shards}: expected I/N with 1 <= I <= N")
+    if jobs < 1:
+        raise UsdiesError(f"jobs must be at least 1, not {jobs}")
 
     show = sys.stderr.isatty() if progress is None else progress
     if target not in TARGETS:
@@ -568,32 +675,47 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
         if s not in refused and os.path.realpath(s) in outputs:
             refused[s] = (f"{s}: the run would write over this input (another stage's output "
                           "is named after it); choose another output folder")
-    work = [(s, outdir, tuple(allow_roots), target, outputs, layer_format) for s in stages
+    mine = [s for s in stages if shards == 1 or shard_of(s, shards) == index]
+    work = [(s, outdir, tuple(allow_roots), target, outputs, layer_format) for s in mine
             if s not in refused]
-    bar = None
-    if show:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(work), unit="stage", file=sys.stderr)
+    bars = _Bars(len(work)) if show else None
     reports: list[StageReport] = []
     if jobs <= 1 or len(work) <= 1:
-        for item in work:
-            reports.append(_process_one(item))
-            if bar is not None:
-                bar.update()
+        _worker_progress[:] = [bars.lights] if bars is not None else []
+        try:
+            for item in work:
+                reports.append(_process_one(item))
+                if bars is not None:
+                    bars.stage_done()
+        finally:
+            _worker_progress.clear()
     else:
         import multiprocessing
+        import threading
         from concurrent.futures import ProcessPoolExecutor
 
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+        queue = ctx.Queue() if bars is not None else None
+        drain = None
+        if bars is not None and queue is not None:
+            def forward(q: Any = queue, b: _Bars = bars) -> None:
+                for event in iter(q.get, None):
+                    b.lights(*event)
+
+            drain = threading.Thread(target=forward, daemon=True)
+            drain.start()
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx,
+                                 initializer=_init_worker, initargs=(queue,)) as pool:
             for r in pool.map(_process_one, work):
                 reports.append(r)
-                if bar is not None:
-                    bar.update()
-    if bar is not None:
-        bar.close()
+                if bars is not None:
+                    bars.stage_done()
+        if queue is not None and drain is not None:
+            queue.put(None)
+            drain.join(timeout=5)
+    if bars is not None:
+        bars.close()
     _worker_stores.clear()
     done = iter(reports)
     return [StageReport(stage=s, output=None, error=refused[s]) if s in refused else next(done)
-            for s in stages]
+            for s in mine]
