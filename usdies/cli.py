@@ -8,6 +8,7 @@ input failed (every other input is still handled and reported), 2 for a usage er
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -130,13 +131,46 @@ def _cmd_inspect(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     return status
 
 
+def _stage_list(args: argparse.Namespace, err: TextIO) -> list[str] | None:
+    """The stages named on the command line, then those of --files-from
+    (:func:`usdies.farm.read_stage_list`; relative paths relative to the list file's folder;
+    '-' reads standard input, relative to the current folder); None (after a message) when
+    the list cannot be read or is empty."""
+    from .farm import read_stage_list
+
+    stages = list(args.stages)
+    if args.files_from:
+        name = "standard input" if args.files_from == "-" else args.files_from
+        try:
+            if args.files_from == "-":
+                text = sys.stdin.read()
+            else:
+                with open(args.files_from, encoding="utf-8") as f:
+                    text = f.read()
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            print(f"error: --files-from {name}: cannot read the stage list: {reason}",
+                  file=err)
+            return None
+        folder = None if args.files_from == "-" else os.path.dirname(
+            os.path.abspath(args.files_from))
+        stages += read_stage_list(text, folder)
+    if not stages:
+        print("error: no stages: name them or give --files-from FILE", file=err)
+        return None
+    return stages
+
+
 def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from .usd.process import process
 
-    reports = process(args.stages, args.output, jobs=args.jobs,
+    stages = _stage_list(args, err)
+    if stages is None:
+        return 2
+    reports = process(stages, args.output, jobs=args.jobs,
                       progress=False if args.quiet else None,
                       allow_roots=tuple(args.allow_root or ()), target=args.target,
-                      layer_format=args.layer_format)
+                      layer_format=args.layer_format, shard=args.shard)
     for r in reports:
         if r.error:
             print(f"error: {r.error}", file=err)
@@ -156,21 +190,29 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         from ._atomic import atomic_write_bytes
 
         layers = {layer for r in reports for layer in r.layers}
-        layers |= {os.path.realpath(s) for s in args.stages}
+        layers |= {os.path.realpath(s) for s in stages}
         if os.path.realpath(args.report) in layers:
             print(f"error: {args.report}: is a layer of an input stage; the report is never "
                   "written over an input (choose another path)", file=err)
             return 1
 
         doc = {"ok": all(r.ok for r in reports), "output": args.output,
+               "shard": f"{args.shard[0]}/{args.shard[1]}",
                "stages": [r.to_json() for r in reports],
                "lights": sum(len(r.lights) for r in reports),
                "profiles_baked": sum(r.profiles_baked for r in reports),
                "errors": sum((len(r.to_json()["errors"]) + (1 if r.error else 0))
                              for r in reports)}
+        report_dir = os.path.dirname(os.path.abspath(args.report))
+        if report_dir == os.path.abspath(args.output):   # a shard with no stage of its own
+            os.makedirs(report_dir, exist_ok=True)      # still reports into the output
         # strict JSON: no NaN or Infinity (nothing non-finite reaches a report)
-        atomic_write_bytes(args.report,
-                           (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode())
+        try:
+            atomic_write_bytes(args.report,
+                               (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode())
+        except UsdiesError as exc:
+            print(f"error: --report {exc}", file=err)
+            return 1
     return 0 if all(r.ok for r in reports) else 1
 
 
@@ -208,6 +250,13 @@ def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             status = 1
         print(f"{path}: {n_err} error(s), {len(errors) - n_err} other finding(s)", file=out)
     return status
+
+
+def _cmd_farm_template(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
+    from .farm import job_template
+
+    out.write(job_template(shards=args.shards, target=args.target, command=args.command))
+    return 0
 
 
 def _cmd_adopt(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -256,6 +305,26 @@ def _cmd_package(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         return 1
     print(f"{args.stage} -> {args.output}", file=out)
     return 0
+
+
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, not {n}")
+    return n
+
+
+def _shard(text: str) -> tuple[int, int]:
+    try:
+        i, n = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected I/N (e.g. 2/8), not {text!r}") from None
+    if not (n >= 1 and 1 <= i <= n):
+        raise argparse.ArgumentTypeError(f"expected I/N with 1 <= I <= N, not {text!r}")
+    return i, n
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -369,10 +438,18 @@ def build_parser() -> argparse.ArgumentParser:
                         "as what it is, with a warning)")
     p.set_defaults(run=_cmd_inspect)
     p = sub.add_parser("process", help="bake photometric lights of stages into an output folder")
-    p.add_argument("stages", nargs="+", metavar="STAGE")
+    p.add_argument("stages", nargs="*", metavar="STAGE")
+    p.add_argument("--files-from", metavar="FILE",
+                   help="also process the stages listed in FILE, one path a line ('-': "
+                        "standard input; blank lines and # comments skipped)")
+    p.add_argument("--shard", type=_shard, default=(1, 1), metavar="I/N",
+                   help="process only shard I of N of the stages (1 <= I <= N): the same stage "
+                        "always lands in the same shard, whatever the machine; shards may run "
+                        "at once into one output folder")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR",
                    help="output folder: NAME.usda, NAME.photometric.usda and textures/")
-    p.add_argument("-j", "--jobs", type=int, default=1, help="parallel processes (default 1)")
+    p.add_argument("-j", "--jobs", type=_positive, default=1,
+                   help="parallel processes (default 1)")
     p.add_argument("--report", metavar="FILE", help="write a JSON report of the run")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.add_argument("--allow-root", action="append", metavar="DIR",
@@ -388,6 +465,14 @@ def build_parser() -> argparse.ArgumentParser:
                         f"written for (default {DEFAULT_TARGET}): "
                         + "; ".join(f"{t.name}: {t.renderers}" for t in TARGETS.values()))
     p.set_defaults(run=_cmd_process)
+    p = sub.add_parser("farm", help="run on a render farm: an Open Job Description template")
+    fsub = p.add_subparsers(dest="what", required=True)
+    fp = fsub.add_parser("template", help="print an OpenJD job template: one task per shard")
+    fp.add_argument("--shards", type=_positive, default=8, help="the default shard count")
+    fp.add_argument("--target", choices=tuple(TARGETS), default=DEFAULT_TARGET)
+    fp.add_argument("--command", default="usdies",
+                    help="the usdies executable on the workers (default: usdies on PATH)")
+    fp.set_defaults(run=_cmd_farm_template)
     p = sub.add_parser("adopt", help="apply PhotometricLightAPI to UsdLux lights that carry an "
                        "IES file, so that they emit what they did (then run usdies process)")
     p.add_argument("stages", nargs="+", metavar="STAGE")
@@ -463,8 +548,17 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
     err = stderr or sys.stderr
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            args = parser.parse_args(argv)   # (--help and usage errors to the given streams)
     except SystemExit as exc:  # argparse exits on --help and usage errors
         return int(exc.code) if isinstance(exc.code, int) else 2
-    status: int = args.run(args, out, err)
+    try:
+        status: int = args.run(args, out, err)
+    except UsdiesError as exc:   # a usage error found past the parser, a file it names
+        print(f"error: {exc}", file=err)
+        return 1
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"error: {where}{exc.strerror or exc}", file=err)
+        return 1
     return status

@@ -1,0 +1,144 @@
+"""Running usdies on a render farm: an Open Job Description job template, and the same task
+from Python.
+
+Open Job Description (OpenJD) is the job format AWS Deadline Cloud runs natively; ``openjd``
+(the ``openjd-cli`` package) checks and runs a template on one machine. :func:`job_template`
+is a template with one step whose tasks are the shards of a stage list: task ``I`` runs
+``usdies process --files-from LIST -o OUT --shard I/N``. Every task writes into the one output
+folder: the texture store is content-addressed and every file is published atomically, so
+tasks on many machines at once write the same bytes one run would.
+
+From Python (a Houdini PDG Python Script TOP, a hython session), :func:`run_shard` does what a
+task does, in the calling process, and returns the reports.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING
+
+from .errors import UsdiesError
+
+if TYPE_CHECKING:
+    from .usd.process import StageReport
+
+__all__ = ["job_template", "read_stage_list", "run_shard"]
+
+_TEMPLATE = """\
+# Open Job Description job template: usdies process, one task per shard of a stage list.
+# Check it: openjd check job.yaml
+# Run it on this machine: openjd run job.yaml -p StageList=stages.txt -p OutputFolder=out
+# Submit it to AWS Deadline Cloud: deadline bundle submit (with this file as template.yaml)
+specificationVersion: jobtemplate-2023-09
+name: "usdies process {{{{RawParam.StageList}}}}"
+description: >
+  Bakes the photometric lights of every stage listed in StageList (one path a line, relative
+  paths relative to the list's folder) into OutputFolder, in Shards tasks that may run at
+  once on different workers. Each task writes a JSON report beside the outputs.
+parameterDefinitions:
+- name: StageList
+  type: PATH
+  objectType: FILE
+  dataFlow: IN
+  description: A text file listing the stages, one path a line (# starts a comment).
+- name: OutputFolder
+  type: PATH
+  objectType: DIRECTORY
+  dataFlow: OUT
+  description: The output folder every task writes into.
+- name: Shards
+  type: INT
+  default: {shards}
+  minValue: 1
+  maxValue: 100000
+  description: How many tasks the list is shared between.
+- name: Target
+  type: STRING
+  default: {target}
+  allowedValues: [{targets}]
+  description: The renderers the UsdLux inputs are written for.
+- name: UsdiesCommand
+  type: STRING
+  default: {command}
+  description: The usdies executable on the workers (a path, or a name on PATH).
+steps:
+- name: Process
+  parameterSpace:
+    taskParameterDefinitions:
+    - name: Shard
+      type: INT
+      range: "1-{{{{Param.Shards}}}}"
+  script:
+    actions:
+      onRun:
+        command: "{{{{Param.UsdiesCommand}}}}"
+        args:
+        - process
+        - --files-from
+        - "{{{{Param.StageList}}}}"
+        - -o
+        - "{{{{Param.OutputFolder}}}}"
+        - --shard
+        - "{{{{Task.Param.Shard}}}}/{{{{Param.Shards}}}}"
+        - --target
+        - "{{{{Param.Target}}}}"
+        - --quiet
+        - --report
+        - "{{{{Param.OutputFolder}}}}/usdies-report.shard{{{{Task.Param.Shard}}}}.json"
+"""
+
+
+def job_template(*, shards: int = 8, target: str | None = None,
+                 command: str = "usdies") -> str:
+    """The OpenJD job template (YAML text): its parameters StageList, OutputFolder, Shards
+    (default `shards`), Target (default `target`: usdies' default target) and UsdiesCommand
+    (default `command`)."""
+    from .usd.interop import DEFAULT_TARGET, TARGETS
+
+    target = target or DEFAULT_TARGET
+    if target not in TARGETS:
+        raise UsdiesError(f"unknown target {target!r}; known targets: {', '.join(TARGETS)}")
+    if shards < 1:
+        raise UsdiesError(f"shards must be at least 1, not {shards}")
+    return _TEMPLATE.format(shards=shards, target=target, targets=", ".join(TARGETS),
+                            command=command)
+
+
+def read_stage_list(text: str, folder: str | None = None) -> list[str]:
+    """The stages of a stage list: one path a line, blank lines and lines starting with ``#``
+    skipped, relative paths relative to `folder` (the list file's folder; None: as they
+    are, relative to the current directory)."""
+    stages = []
+    for line in text.splitlines():
+        path = line.strip()
+        if not path or path.startswith("#"):
+            continue
+        if folder is not None and not os.path.isabs(path):
+            path = os.path.join(folder, path)
+        stages.append(path)
+    return stages
+
+
+def run_shard(stage_list: str, output: str, shard: tuple[int, int] = (1, 1), *,
+              jobs: int = 1, target: str | None = None,
+              allow_roots: tuple[str, ...] = ()) -> list[StageReport]:
+    """What one task of :func:`job_template` does, in this process: read the stage list file
+    `stage_list` and process shard ``(i, n)`` of it into `output`. The reports of the shard's
+    stages (``all(r.ok for r in reports)`` is the task's success).
+
+    Raises:
+        UsdiesError: the list cannot be read, or a usage error (see
+            :func:`usdies.usd.process.process`).
+    """
+    from .usd.interop import DEFAULT_TARGET
+    from .usd.process import process
+
+    try:
+        with open(stage_list, encoding="utf-8") as f:
+            text = f.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise UsdiesError(f"{stage_list}: cannot read the stage list: {reason}") from None
+    stages = read_stage_list(text, os.path.dirname(os.path.abspath(stage_list)))
+    return process(stages, output, jobs=jobs, progress=False, shard=shard,
+                   target=target or DEFAULT_TARGET, allow_roots=allow_roots)
