@@ -39,9 +39,11 @@ def run(*argv: str, stdin: str | None = None) -> tuple[int, str, str]:
 
 
 def tree(folder: Path, skip: str = "usdies-report") -> dict[str, bytes]:
-    """Every file under `folder` (relative path -> bytes), reports left out."""
+    """Every output under `folder` (relative path -> bytes): reports and the run records of
+    .usdies/ (a cache of this machine's file times) left out."""
     return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
-            if p.is_file() and not p.name.startswith(skip)}
+            if p.is_file() and not p.name.startswith(skip)
+            and ".usdies" not in p.relative_to(folder).parts}
 
 
 def studio_list(tmp_path: Path) -> tuple[Path, list[str]]:
@@ -98,7 +100,7 @@ def test_the_stage_list_reads_relative_to_its_folder(tmp_path: Path) -> None:
     ["process", "-j", "0"], ["process", "-j", "-2"], ["process"]])
 def test_bad_shard_jobs_or_no_stage_is_a_usage_error(tmp_path: Path, argv: list[str]) -> None:
     stage = [] if argv == ["process"] else [str(STAGES / "gallery.usda")]
-    status, out, err = run(*argv, *stage, "-o", str(tmp_path / "out"), "-q")
+    status, _out, err = run(*argv, *stage, "-o", str(tmp_path / "out"), "-q")
     assert status == 2 and "Traceback" not in err and err.strip()
     assert not (tmp_path / "out").exists()
 

@@ -27,8 +27,11 @@ PROFILES = ROOT / "stages" / "profiles"
 
 
 def digest(folder: Path) -> dict[str, str]:
+    """sha256 of every output under `folder` (the run records of .usdies/ are a cache of
+    this machine's file times, not outputs: left out)."""
     return {str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(folder.rglob("*")) if p.is_file()}
+            for p in sorted(folder.rglob("*")) if p.is_file()
+            and ".usdies" not in p.relative_to(folder).parts}
 
 
 def snapshot(folder: Path, skip: Path | None = None) -> dict[str, str]:

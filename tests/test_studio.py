@@ -386,8 +386,8 @@ def many_lights(path: Path, count: int) -> Path:
 
 
 def test_validating_a_light_runs_less_python_than_processing_it(tmp_path: Path) -> None:
-    """Per light (the difference between 300 and 100 lights), validating the output of a
-    no-change rerun runs fewer Python lines than the rerun: each light's controls are read
+    """Per light (the difference between 300 and 100 lights), validating a processed stage
+    runs fewer Python lines than processing it: each light's controls are read
     once for all seven validators (they were read four times, and each profile's file once
     per light), so validating no longer costs several processings (issue 12, item 9)."""
     from scaling import python_lines
@@ -396,12 +396,13 @@ def test_validating_a_light_runs_less_python_than_processing_it(tmp_path: Path) 
     for n in (100, 300):
         stage = many_lights(tmp_path / str(n) / "city.usda", n)
         out = tmp_path / str(n) / "out"
-        assert process_stage(str(stage), str(out)).ok   # the textures exist: a rerun
-        processing = python_lines(lambda s=stage, o=out: process_stage(str(s), str(o)))
+        assert process_stage(str(stage), str(out)).ok
+        fresh = tmp_path / str(n) / "fresh"   # processing anew (the rerun in `out` is skipped)
+        processing = python_lines(lambda s=stage, o=fresh: process_stage(str(s), str(o)))
         opened = Usd.Stage.Open(str(out / "city.usda"))
         found: list[Any] = []
         validating = python_lines(
-            lambda o=opened: found.extend(validate_stage(o, builtin=False)))
+            lambda o=opened, f=found: f.extend(validate_stage(o, builtin=False)))
         assert found == []
         counts[n] = (processing, validating)
     process_per_light = (counts[300][0] - counts[100][0]) / 200

@@ -21,6 +21,7 @@ settings and inputs hash), :mod:`.assets` (profiles through Ar, allowed roots), 
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -42,6 +43,7 @@ from .instances import InstanceRef, instance_ref, wrapper_name
 from .interop import DEFAULT_TARGET, TARGETS
 from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
+from .state import save_record, unchanged_report
 from .store import TextureStore, prepare_output
 from .variants import Selection, light_variant_sets, variant_path, walk_variants
 
@@ -116,6 +118,9 @@ class StageReport:
     instances_deinstanced: int = 0
     """Instances made non-instanceable to author their lights' results (their results differ
     from the other instances' of the same asset, or they are nested or made otherwise)."""
+    unchanged: bool = False
+    """Nothing the stage's last clean run depended on has changed and its outputs are as it
+    wrote them (:mod:`.state`): they were kept, not computed again."""
 
     @property
     def ok(self) -> bool:
@@ -223,18 +228,27 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     outdir = os.path.abspath(outdir)
     report = StageReport(stage=stage_path, output=None)
     try:
+        root_out, photo_out = output_names(stage_path, outdir,
+                                           layer_format_of(stage_path, layer_format))
+    except UsdiesError as exc:
+        report.error = str(exc)
+        return report
+    run_settings = {"stage": os.path.realpath(stage_path), "target": target,
+                    "layer_format": layer_format, "outputs": [root_out, photo_out],
+                    "allow_roots": sorted(os.path.realpath(r) for r in allow_roots)}
+    recorded = unchanged_report(outdir, root_out, run_settings)
+    if recorded is not None:
+        kept = _report_from(recorded, stage_path, root_out)
+        writes = {os.path.realpath(p) for p in (root_out, photo_out)} | set(batch_outputs)
+        if not writes & set(kept.layers):
+            return kept
+    try:
         stage = Usd.Stage.Open(stage_path, Usd.Stage.LoadAll)
     except Exception as exc:
         report.error = f"{stage_path}: cannot open the stage: {_tf_message(exc)}"
         return report
     if stage is None:
         report.error = f"{stage_path}: cannot open the stage"
-        return report
-    try:
-        root_out, photo_out = output_names(stage_path, outdir,
-                                           layer_format_of(stage_path, layer_format))
-    except UsdiesError as exc:
-        report.error = str(exc)
         return report
     report.layers = sorted({os.path.realpath(layer.realPath) for layer in stage.GetUsedLayers()
                             if layer.realPath})
@@ -349,7 +363,55 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         return report
     tick(stage_path, "writing", total, total)
     report.output = root_out
+    if report.ok:
+        _save_record(report, run_settings, outdir, root_out, photo_out,
+                     [os.path.join(outdir, name) for name in wrappers], shas, computed, store)
     return report
+
+
+def _report_from(recorded: dict[str, Any], stage_path: str, output: str) -> StageReport:
+    """A recorded report (``asdict`` of a StageReport), for the stage as named now."""
+    d = dict(recorded)
+    lights = [LightReport(**lr) for lr in d.pop("lights")]
+    d.update(stage=stage_path, output=output, profiles_baked=0, unchanged=True)
+    return StageReport(lights=lights, **d)
+
+
+def _save_record(report: StageReport, settings: dict[str, Any], outdir: str, root_out: str,
+                 photo_out: str, wrappers: list[str],
+                 shas: dict[LightSettings, str | LightError],
+                 computed: dict[LightSettings, LightResult | LightError],
+                 store: TextureStore) -> None:
+    """Keep what this clean run depended on and wrote (see :mod:`.state`); a record that
+    cannot be written only costs the next run its shortcut."""
+    from .assets import split_package
+    from .instances import is_search_path
+
+    profiles, search = set(), set()
+    for s, sha in shas.items():
+        if isinstance(sha, LightError) or s.resolved is None:
+            continue
+        on_disk = split_package(s.resolved)[0]
+        profiles.add(os.path.realpath(on_disk))
+        if s.file and is_search_path(s.file):
+            search.add((s.file, s.resolved))
+        try:
+            tilt = store.result(sha, s.layout, s.tolerance)[1].tilt
+        except UsdiesError:
+            continue
+        if tilt is not None and tilt.source != "include":
+            profiles.add(os.path.realpath(os.path.join(os.path.dirname(on_disk), tilt.source)))
+    outputs = {root_out, photo_out, *wrappers}
+    for r in computed.values():
+        if isinstance(r, LightResult):
+            outputs.add(os.path.join(outdir, r.store_path))
+            outputs.add(os.path.normpath(os.path.join(outdir, r.ies_file)))
+    with contextlib.suppress(OSError, UsdiesError):
+        save_record(outdir, root_out, settings=settings, layers=report.layers,
+                    profiles=profiles, search_assets=search,
+                    outputs=[o for o in outputs if os.path.isfile(o)],
+                    report={k: v for k, v in asdict(report).items()
+                            if k not in ("stage", "output", "profiles_baked")})
 
 
 class _Bars:

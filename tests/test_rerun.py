@@ -1,0 +1,206 @@
+"""A no-change rerun skips what it can prove unchanged (issue 13, item 5), and every change it
+depends on makes it process again: edited layers and profiles, a file that Ar would now find
+first, a damaged output, other settings, another usdies."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+from pxr import Sdf, Usd
+
+from usdies.usd import schema as S
+from usdies.usd.process import process_stage
+from usdies.usd.state import record_path
+
+ROOT = Path(__file__).resolve().parent.parent
+PROFILES = ROOT / "stages" / "profiles"
+vt = Sdf.ValueTypeNames
+
+
+def bump(path: Path) -> None:
+    """Move a file's modification time on (an edit within one clock tick must count too)."""
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))
+
+
+def shot(tmp_path: Path, lights: int = 4, file: str = "./profiles/spot.ies") -> Path:
+    """shot.usda sublayering set.usda, which references rig.usda's lamp; lights on the shot
+    and in the rig."""
+    d = tmp_path / "shot"
+    (d / "profiles").mkdir(parents=True)
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", d / "profiles" / "spot.ies")
+    shutil.copyfile(PROFILES / "gallery_flood_36.ies", d / "profiles" / "flood.ies")
+    rig = Sdf.Layer.CreateNew(str(d / "rig.usda"))
+    lamp = Sdf.PrimSpec(rig, "Lamp", Sdf.SpecifierDef, "DiskLight")
+    lamp.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["PhotometricLightAPI"]))
+    Sdf.AttributeSpec(lamp, S.FILE, vt.Asset).default = Sdf.AssetPath("./profiles/flood.ies")
+    rig.defaultPrim = "Lamp"
+    rig.Save()
+    base = Sdf.Layer.CreateNew(str(d / "set.usda"))
+    world = Sdf.PrimSpec(base, "World", Sdf.SpecifierDef, "Xform")
+    prop = Sdf.PrimSpec(world, "Prop", Sdf.SpecifierDef)   # its type from the rig
+    prop.referenceList.prependedItems.append(Sdf.Reference("./rig.usda"))
+    base.Save()
+    layer = Sdf.Layer.CreateNew(str(d / "shot.usda"))
+    layer.subLayerPaths.append("./set.usda")
+    layer.defaultPrim = "World"
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierOver, "")
+    for k in range(lights):
+        spec = Sdf.PrimSpec(world, f"L{k}", Sdf.SpecifierDef, "SphereLight")
+        spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(
+            prependedItems=["PhotometricLightAPI"]))
+        Sdf.AttributeSpec(spec, S.FILE, vt.Asset).default = Sdf.AssetPath(file)
+        Sdf.AttributeSpec(spec, S.MULTIPLIER, vt.Float).default = 1.0 + k
+    layer.Save()
+    return d / "shot.usda"
+
+
+def intensity(out: Path, prim: str = "/World/L0") -> float:
+    stage = Usd.Stage.Open(str(out / "shot.usda"))
+    value: float = stage.GetPrimAtPath(prim).GetAttribute(S.BAKED["intensity"]).Get()
+    return value
+
+
+def test_a_no_change_rerun_is_skipped_and_costs_nothing_per_light(tmp_path: Path) -> None:
+    from scaling import python_lines
+
+    lines: dict[int, tuple[int, int]] = {}
+    for n in (20, 200):
+        src = shot(tmp_path / str(n), lights=n)
+        out = tmp_path / str(n) / "out"
+        first = python_lines(lambda s=src, o=out: process_stage(str(s), str(o)))
+        before = {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()}
+        reports: list[Any] = []
+        again = python_lines(lambda s=src, o=out, r=reports: r.append(
+            process_stage(str(s), str(o))))
+        (r,) = reports
+        assert r.ok and r.unchanged and r.profiles_baked == 0 and len(r.lights) == n + 1
+        assert {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file()} == before
+        lines[n] = (first, again)
+    assert lines[200][1] < 0.05 * lines[200][0]          # well under 20% of a first run
+    per_light = (lines[200][1] - lines[20][1]) / 180     # what a skipped light costs
+    assert per_light < 0.02 * (lines[200][0] - lines[20][0]) / 180
+    assert record_path(str(tmp_path / "200" / "out"), "shot.usda").endswith(
+        os.path.join(".usdies", "shot.usda.json"))
+
+
+def edit_sublayer(src: Path) -> None:
+    layer = Sdf.Layer.FindOrOpen(str(src.parent / "set.usda"))
+    spec = layer.GetPrimAtPath("/World")
+    light = Sdf.PrimSpec(spec, "Extra", Sdf.SpecifierDef, "SphereLight")
+    light.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["PhotometricLightAPI"]))
+    Sdf.AttributeSpec(light, S.FILE, vt.Asset).default = Sdf.AssetPath("./profiles/spot.ies")
+    layer.Save()
+    bump(src.parent / "set.usda")
+
+
+@pytest.mark.parametrize("change", ["profile", "referenced layer", "sublayer", "shot layer",
+                                    "texture removed", "override truncated", "target",
+                                    "allowed roots", "version"])
+def test_every_change_a_run_depends_on_processes_the_stage_again(
+        tmp_path: Path, change: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    src = shot(tmp_path)
+    out = tmp_path / "out"
+    first = process_stage(str(src), str(out))
+    assert first.ok and not first.unchanged
+    base = intensity(out)
+    kwargs: dict[str, Any] = {}
+    if change == "profile":   # the same profile twice as bright
+        text = (src.parent / "profiles" / "spot.ies").read_text()
+        head, _sep, rest = text.partition("TILT=NONE\n")
+        parts = rest.split()
+        parts[2] = str(float(parts[2]) * 2)          # the candela multiplier
+        (src.parent / "profiles" / "spot.ies").write_text(head + "TILT=NONE\n" +
+                                                          " ".join(parts) + "\n")
+        bump(src.parent / "profiles" / "spot.ies")
+    elif change == "referenced layer":
+        layer = Sdf.Layer.FindOrOpen(str(src.parent / "rig.usda"))
+        Sdf.AttributeSpec(layer.GetPrimAtPath("/Lamp"), S.MULTIPLIER, vt.Float).default = 3.0
+        layer.Save()
+        bump(src.parent / "rig.usda")
+    elif change == "sublayer":
+        edit_sublayer(src)
+    elif change == "shot layer":
+        layer = Sdf.Layer.FindOrOpen(str(src))
+        layer.GetAttributeAtPath(f"/World/L0.{S.MULTIPLIER}").default = 5.0
+        layer.Save()
+        bump(src)
+    elif change == "texture removed":
+        for p in (out / "textures").glob("*.png"):
+            p.unlink()
+    elif change == "override truncated":
+        photo = out / "shot.photometric.usda"
+        photo.write_bytes(photo.read_bytes()[:200])
+    elif change == "target":
+        kwargs["target"] = "cycles"
+    elif change == "allowed roots":
+        kwargs["allow_roots"] = (str(tmp_path),)
+    elif change == "version":
+        import usdies.usd.state as state
+
+        monkeypatch.setattr(state, "__version__", "99.0")
+    again = process_stage(str(src), str(out), **kwargs)
+    assert again.ok and not again.unchanged, change
+    if change == "profile":
+        assert intensity(out) == pytest.approx(2 * base, rel=1e-6)
+    elif change == "referenced layer":   # the rig's lamp, three times as bright
+        (before,) = [lr.intensity for lr in first.lights if lr.path == "/World/Prop"]
+        assert intensity(out, "/World/Prop") == pytest.approx(3 * before, rel=1e-6)
+    elif change == "sublayer":
+        assert len(again.lights) == len(first.lights) + 1
+    elif change == "shot layer":
+        assert intensity(out) == pytest.approx(5 * base, rel=1e-6)
+    else:   # the outputs are whole again, the same as the first run's
+        assert intensity(out) == pytest.approx(base, rel=1e-6) or change == "target"
+        assert all((out / lr.texture).is_file() for lr in again.lights if lr.texture)
+    # and the record now holds: the next run is skipped
+    assert process_stage(str(src), str(out), **kwargs).unchanged
+
+
+def test_a_file_ar_would_now_find_first_processes_again(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A profile named by a search-path asset path resolves through Ar's search path; a file
+    of that name that appears beside the stage is what Ar finds first from then on."""
+    import subprocess
+    import sys
+
+    library = tmp_path / "studio"
+    (library / "lib").mkdir(parents=True)
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", library / "lib" / "spot.ies")
+    src = shot(tmp_path, lights=2, file="lib/spot.ies")
+    env = {**os.environ, "PXR_AR_DEFAULT_SEARCH_PATH": str(library)}
+    out = tmp_path / "out"
+    probe = ("import sys; from usdies.usd.process import process_stage; "
+             "r = process_stage(sys.argv[1], sys.argv[2]); "
+             "print(r.ok, r.unchanged, [lr.intensity for lr in r.lights "
+             "if lr.path == '/World/L0'][0])")
+
+    def run() -> list[str]:
+        r = subprocess.run([sys.executable, "-c", probe, str(src), str(out)], env=env,
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return r.stdout.split()
+
+    (src.parent / "lib").mkdir()   # an empty folder beside the stage: no file time moves
+    ok, unchanged, first = run()   # when a file appears in it
+    assert ok == "True" and unchanged == "False"
+    assert run()[:2] == ["True", "True"]
+    # the flood profile, found beside the stage from now on
+    shutil.copyfile(PROFILES / "gallery_flood_36.ies", src.parent / "lib" / "spot.ies")
+    ok, unchanged, now = run()
+    assert ok == "True" and unchanged == "False" and float(now) != pytest.approx(float(first))
+
+
+def test_a_stage_with_an_error_is_never_skipped(tmp_path: Path) -> None:
+    src = shot(tmp_path, lights=2, file="./profiles/missing.ies")
+    out = tmp_path / "out"
+    first = process_stage(str(src), str(out))
+    assert not first.ok and not first.unchanged
+    assert not Path(record_path(str(out), str(out / "shot.usda"))).exists()
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", src.parent / "profiles" / "missing.ies")
+    again = process_stage(str(src), str(out))
+    assert again.ok and not again.unchanged

@@ -1,0 +1,145 @@
+"""What a clean run of a stage depended on, kept beside its outputs: a no-change rerun proves
+nothing changed from the files' own modification data and skips the work.
+
+After a stage is processed without a problem, ``OUT/.usdies/NAME.usda.json`` records:
+
+* every layer the stage used (sublayers, references, payloads, value clips): real path, size
+  and modification time in nanoseconds; the same of every profile (and TILT file) its lights
+  read;
+* the modification time of every folder those live in, and of Ar's search-path folders: a
+  file that appears in one (a sublayer, a reference or a profile that did not resolve before,
+  or one that would now be found first) changes its folder's time;
+* for every profile named by a search-path asset path, where it resolved; a file of that name
+  beside any of the stage's layers (which Ar would now find first) counts as a change;
+* the run's settings (target, layer format, allowed roots, the environment variables and the
+  configuration file usdies and Ar read) and the usdies version;
+* every file the run wrote for the stage (its layers, wrappers, textures and renderer files):
+  path relative to the output folder, size and sha256;
+* the stage's report.
+
+A rerun whose stage's record holds in every line (each checked with one ``stat``, the
+outputs by their hash) returns the recorded report marked ``unchanged`` without opening the
+stage; anything else, or no record, or a record that does not read, processes the stage.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Iterable
+from typing import Any
+
+from .._atomic import atomic_write_bytes
+from .._version import __version__
+
+__all__ = ["ENVIRONMENT", "record_path", "save_record", "unchanged_report"]
+
+ENVIRONMENT = ("USDIES_ALLOWED_ROOTS", "USDIES_CONFIG", "PXR_AR_DEFAULT_SEARCH_PATH",
+               "PXR_PLUGINPATH_NAME")
+"""Environment variables that change what a run reads or how Ar resolves."""
+
+FOLDER = ".usdies"
+"""The output folder's subfolder of run records."""
+
+
+def record_path(outdir: str, root_out: str) -> str:
+    """Where the record of the stage written to `root_out` lives."""
+    return os.path.join(outdir, FOLDER, os.path.basename(root_out) + ".json")
+
+
+def _stat(path: str) -> list[int] | None:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return [st.st_size, st.st_mtime_ns]
+
+
+def _sha(path: str) -> str | None:
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+    except OSError:
+        return None
+    return h.hexdigest()
+
+
+def _settings(settings: dict[str, Any]) -> dict[str, Any]:
+    from .assets import CONFIG_FILE, CONFIG_VARIABLE
+
+    config = os.path.expanduser(os.environ.get(CONFIG_VARIABLE) or CONFIG_FILE)
+    return {**settings, "usdies": __version__,
+            "environment": {k: os.environ.get(k) for k in ENVIRONMENT},
+            "config": [config, _stat(config)]}
+
+
+def _search_folders() -> list[str]:
+    return [d for d in os.environ.get("PXR_AR_DEFAULT_SEARCH_PATH", "").split(os.pathsep) if d]
+
+
+def save_record(outdir: str, root_out: str, *, settings: dict[str, Any],
+                layers: Iterable[str], profiles: Iterable[str],
+                search_assets: Iterable[tuple[str, str]], outputs: Iterable[str],
+                report: dict[str, Any]) -> None:
+    """Write the record of a clean run (see the module notes). `profiles`: the files the
+    lights' profiles were read from (the package for a profile inside one); `search_assets`:
+    (authored search-path asset path, resolved path) of profiles; `outputs`: absolute paths
+    of the files the run wrote for the stage."""
+    files = sorted(set(layers) | set(profiles))
+    folders = sorted({os.path.dirname(f) for f in files} | set(_search_folders()))
+    written = sorted(set(outputs))
+    doc = {"settings": _settings(settings),
+           "files": [[f, _stat(f)] for f in files],
+           "folders": [[d, _stat(d)] for d in folders],
+           "layer_folders": sorted({os.path.dirname(f) for f in layers}),
+           "search_assets": sorted(set(search_assets)),
+           "outputs": [[os.path.relpath(f, outdir), os.path.getsize(f), _sha(f)]
+                       for f in written],
+           "report": report}
+    data = (json.dumps(doc, sort_keys=True, indent=1, allow_nan=False) + "\n").encode()
+    path = record_path(outdir, root_out)
+    try:
+        with open(path, "rb") as f:
+            if f.read() == data:
+                return
+    except OSError:
+        pass
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    atomic_write_bytes(path, data)
+
+
+def unchanged_report(outdir: str, root_out: str, settings: dict[str, Any]
+                     ) -> dict[str, Any] | None:
+    """The recorded report when the record of the stage written to `root_out` holds in
+    every line (nothing it depended on changed, every output is as written), else None."""
+    try:
+        with open(record_path(outdir, root_out), encoding="utf-8") as f:
+            doc = json.load(f)
+        if doc["settings"] != json.loads(json.dumps(_settings(settings))):
+            return None
+        for path, st in doc["files"] + doc["folders"]:
+            if st is None or _stat(path) != st:
+                return None
+        from pxr import Ar
+
+        resolver = Ar.GetResolver()
+        for authored, resolved in doc["search_assets"]:
+            if str(resolver.Resolve(authored)) != resolved:
+                return None
+            for folder in doc["layer_folders"]:   # found beside a layer first, now?
+                beside = os.path.join(folder, authored)
+                if os.path.exists(beside) and os.path.realpath(beside) != \
+                        os.path.realpath(resolved):
+                    return None
+        for rel, size, sha in doc["outputs"]:
+            path = os.path.join(outdir, rel)
+            st = _stat(path)
+            if st is None or st[0] != size or _sha(path) != sha:
+                return None
+        report: dict[str, Any] = doc["report"]
+        return report
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
