@@ -203,6 +203,10 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                "profiles_baked": sum(r.profiles_baked for r in reports),
                "errors": sum((len(r.to_json()["errors"]) + (1 if r.error else 0))
                              for r in reports)}
+        if os.path.isdir(args.report):
+            print(f"error: --report {args.report}: is a directory; expected a file name",
+                  file=err)
+            return 1
         report_dir = os.path.dirname(os.path.abspath(args.report))
         if report_dir == os.path.abspath(args.output):   # a shard with no stage of its own
             os.makedirs(report_dir, exist_ok=True)      # still reports into the output
@@ -217,8 +221,9 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from pxr import Usd, UsdValidation
+    from pxr import UsdValidation
 
+    from .usd.layers import open_stage
     from .usd.schema import ensure_registered
     from .usd.validators import validate_stage
 
@@ -226,10 +231,9 @@ def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     status = 0
     for path in args.stages:
         try:
-            stage = Usd.Stage.Open(path)
-        except Exception as exc:
-            print(f"{path}: cannot open the stage: {str(exc).strip().splitlines()[-1]}",
-                  file=err)
+            stage = open_stage(path)
+        except UsdiesError as exc:
+            print(str(exc), file=err)
             status = 1
             continue
         errors = validate_stage(stage, builtin=not args.usdies_only)

@@ -181,7 +181,6 @@ def render_stage_gl_buffers(stage_path: str, *, width: int, height: int) -> GLRe
         UsdiesError: the stage cannot be opened, has no meshes or unprocessed lights, more than
             MAX_LIGHTS lights, or no GL context can be created.
     """
-    from pxr import Usd
 
     from ..usd.schema import ensure_registered
     from .scene import read_texture, stage_camera, stage_meshes
@@ -189,9 +188,9 @@ def render_stage_gl_buffers(stage_path: str, *, width: int, height: int) -> GLRe
     if width < 1 or height < 1:
         raise UsdiesError(f"image size must be positive, not {width}x{height}")
     ensure_registered()
-    stage = Usd.Stage.Open(stage_path)
-    if stage is None:
-        raise UsdiesError(f"{stage_path}: cannot open the stage")
+    from ..usd.layers import open_stage
+
+    stage = open_stage(stage_path)
     tris, albedo = stage_meshes(stage)
     if tris.shape[0] >= 1 << 24:
         raise UsdiesError("the GL renderer handles fewer than 2^24 triangles")

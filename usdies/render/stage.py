@@ -183,15 +183,12 @@ def render_stage(stage_path: str, *, width: int = 480, height: int = 270,
     target's azimuth and light-type rules: see :mod:`usdies.usd.interop`). `time` is the stage
     time code to render at (None: the default time).
     """
-    from pxr import Usd
-
     from ..photometry import intensity
+    from ..usd.layers import open_stage
     from ..usd.schema import ensure_registered
 
     ensure_registered()
-    stage = Usd.Stage.Open(stage_path)
-    if stage is None:
-        raise UsdiesError(f"{stage_path}: cannot open the stage")
+    stage = open_stage(stage_path)
     tris, albedo = stage_meshes(stage, time)
     if as_target is not None:
         from ..usd.interop import TARGETS

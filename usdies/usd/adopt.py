@@ -38,6 +38,7 @@ from . import schema
 from .assets import allowed_roots, parse_profile, read_asset, relative_asset
 from .author import export_if_changed, root_layer
 from .interop import TARGETS, luminance, renderer_profile
+from .layers import open_stage
 
 __all__ = ["AdoptReport", "AdoptedLight", "adopt_stage"]
 
@@ -121,7 +122,7 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
     outdir = os.path.abspath(outdir)
     report = AdoptReport(stage_path, None)
     try:
-        stage = Usd.Stage.Open(stage_path)
+        stage = open_stage(stage_path)
         root_out, _photo = output_names(stage_path, outdir)
     except UsdiesError as exc:
         report.error = str(exc)

@@ -141,12 +141,9 @@ def blender_manifest(stage_path: str | os.PathLike[str],
 
     path = os.path.abspath(os.fspath(stage_path))
     S.ensure_registered()
-    try:
-        stage = Usd.Stage.Open(path)
-    except Exception as exc:  # Tf errors come through as pxr's own exception types
-        raise UsdiesError(f"{path}: cannot open the stage: "
-                          f"{str(exc).strip().splitlines()[-1] if str(exc).strip() else exc}"
-                          ) from None
+    from .layers import open_stage
+
+    stage = open_stage(path)
     if stage is None:
         raise UsdiesError(f"{path}: cannot open the stage")
     photometric = [p for p in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies())

@@ -41,6 +41,7 @@ from .controls import (
 )
 from .instances import InstanceRef, instance_ref, wrapper_name
 from .interop import DEFAULT_TARGET, TARGETS
+from .layers import open_layers
 from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
 from .state import save_record, unchanged_report
@@ -243,10 +244,16 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         if not writes & set(kept.layers):
             return kept
     try:
+        held = open_layers(stage_path)   # no layer that is not a file reaches USD
+    except UsdiesError as exc:
+        report.error = f"{stage_path}: cannot open the stage: {exc}"
+        return report
+    try:
         stage = Usd.Stage.Open(stage_path, Usd.Stage.LoadAll)
     except Exception as exc:
         report.error = f"{stage_path}: cannot open the stage: {_tf_message(exc)}"
         return report
+    del held
     if stage is None:
         report.error = f"{stage_path}: cannot open the stage"
         return report
@@ -356,6 +363,9 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         export_if_changed(root, root_out)
     except OSError as exc:
         report.error = f"{root_out}: cannot write the output: {exc.strerror or exc}"
+        return report
+    except UsdiesError as exc:   # a temporary file that cannot be made: a read-only folder
+        report.error = f"{root_out}: cannot write the output: {exc}"
         return report
     except Tf.ErrorException as exc:  # USD's writer: e.g. the disk is full
         reason = "No space left on device" if "No space left" in str(exc) else _tf_message(exc)
@@ -658,6 +668,35 @@ _worker_progress: list[Progress] = []
 
 def _init_worker(queue: Any) -> None:
     _worker_progress[:] = [lambda *event: queue.put(event)] if queue is not None else []
+    _end_with_parent()
+
+
+def _end_with_parent() -> None:
+    """Make this worker end when the process that started it ends, killed or not: on Linux
+    the kernel sends SIGKILL (prctl PR_SET_PDEATHSIG); everywhere, a thread waits on the
+    parent's sentinel (multiprocessing's handle on it) and exits the process."""
+    import multiprocessing
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    parent = multiprocessing.parent_process()
+    if parent is None:
+        return
+
+    def watch() -> None:
+        parent.join()      # returns once the parent has ended
+        os._exit(70)
+
+    threading.Thread(target=watch, name="usdies-parent-watch", daemon=True).start()
 
 
 def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str], str]
