@@ -190,3 +190,190 @@ def test_a_read_only_output_folder_with_an_earlier_output_says_so(
     assert "Read-only file system" in r.stderr
     doc = json.loads((tmp_path / "r.json").read_text())
     assert "Read-only file system" in doc["stages"][0]["error"]
+
+
+# -- 9. an output folder shared between hosts or containers --------------------------------------
+def test_a_temporary_of_another_pid_namespace_is_left_alone(tmp_path: Path) -> None:
+    """A writer in another PID namespace (a container) holds a live temporary in the shared
+    output folder; a run here must not take its process id for one of its own dead ones."""
+    probe = subprocess.run(["unshare", "--pid", "--fork", "--mount-proc", "true"],
+                           capture_output=True, text=True, check=False)
+    if probe.returncode != 0:
+        msg = f"cannot make a PID namespace: {probe.stderr.strip()}"
+        if os.environ.get("CI"):
+            pytest.fail(msg)
+        pytest.skip(msg)
+    folder = tmp_path / "shared"
+    folder.mkdir()
+    hold = ("import sys, time; from usdies._atomic import temporary_beside\n"
+            "with temporary_beside(sys.argv[1] + '/tex.png') as t:\n"
+            "    open(t, 'wb').write(b'x'); print(t, flush=True); time.sleep(60)\n")
+    writer = subprocess.Popen(["unshare", "--pid", "--fork", "--mount-proc", sys.executable,
+                               "-c", hold, str(folder)], stdout=subprocess.PIPE, text=True,
+                              env={**os.environ, "PYTHONPATH": str(ROOT)})
+    try:
+        assert writer.stdout is not None
+        held = Path(writer.stdout.readline().strip())
+        assert held.is_file()
+        clean = ("import sys; from usdies._atomic import remove_stale_temporaries\n"
+                 "print(remove_stale_temporaries(sys.argv[1]))\n")
+        for ns in (["unshare", "--pid", "--fork", "--mount-proc"], []):   # another one, here
+            r = subprocess.run([*ns, sys.executable, "-c", clean, str(folder)],
+                               capture_output=True, text=True, timeout=60,
+                               env={**os.environ, "PYTHONPATH": str(ROOT)})
+            assert r.returncode == 0, r.stderr
+            assert r.stdout.strip() == "0" and held.is_file(), ns
+        # and this machine's own leftovers of a process that is gone are still removed
+        from usdies._atomic import TEMP_PREFIX, writer_id
+
+        dead = folder / f"{TEMP_PREFIX}{writer_id()}-999999.tex.png.abc.png"
+        dead.write_bytes(b"x")
+        from usdies._atomic import remove_stale_temporaries
+
+        assert remove_stale_temporaries(str(folder)) == 1 and not dead.exists()
+        assert held.is_file()
+    finally:
+        writer.kill()
+        writer.wait()
+
+
+# -- 3. confinement before any read ----------------------------------------------------------------
+def outside_package(tmp_path: Path) -> tuple[Path, Path]:
+    """A .usdz holding a profile, outside the stage's folder, and a stage that names it."""
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", outside / "spot.ies")
+    (outside / "readme.usda").write_text("#usda 1.0\n")
+    cwd = os.getcwd()
+    os.chdir(outside)
+    try:
+        w = Sdf.ZipFileWriter.CreateNew("pkg.usdz")
+        w.AddFile("readme.usda")
+        w.AddFile("spot.ies")
+        w.Save()
+    finally:
+        os.chdir(cwd)
+    stage = light_stage(tmp_path / "shot" / "shot.usda", lights=1,
+                        profile=f"{outside / 'pkg.usdz'}[spot.ies]")
+    return stage, outside / "pkg.usdz"
+
+
+def strace() -> str:
+    exe = shutil.which("strace")
+    if exe is None:
+        msg = "strace is not installed (.ci/run installs it)"
+        if os.environ.get("CI"):
+            pytest.fail(msg + " (CI is set: the file-open audit must run)")
+        pytest.skip(msg)
+    return exe
+
+
+def test_a_package_outside_the_roots_is_refused_before_it_is_opened(tmp_path: Path) -> None:
+    stage, package = outside_package(tmp_path)
+    trace = tmp_path / "trace.txt"
+    env = {**os.environ, "USDIES_CONFIG": str(tmp_path / "none.toml")}
+    env.pop("USDIES_ALLOWED_ROOTS", None)
+    r = subprocess.run([strace(), "-f", "-qq", "-e", "trace=open,openat,openat2", "-o",
+                        str(trace), *USDIES, "process", str(stage), "-o", str(tmp_path / "out"),
+                        "-q"], capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 1 and "is outside the folders" in r.stderr, r.stderr
+    opened = [line for line in trace.read_text().splitlines() if str(package) in line]
+    assert opened == [], opened[:3]       # the package was never opened, only refused
+    # allowed, it is read (through one descriptor, the inner file from the zip)
+    ok = subprocess.run([*USDIES, "process", str(stage), "-o", str(tmp_path / "out2"), "-q",
+                         "--allow-root", str(package.parent)], capture_output=True, text=True,
+                        timeout=300, env=env)
+    assert ok.returncode == 0, ok.stderr
+
+
+def test_outside_the_roots_says_nothing_of_what_the_file_is(tmp_path: Path) -> None:
+    from usdies.errors import UsdiesError
+    from usdies.usd.assets import read_asset
+
+    inside, outside = tmp_path / "in", tmp_path / "out"
+    inside.mkdir()
+    outside.mkdir()
+    big = outside / "huge.ies"
+    big.write_bytes(b"x" * (65 * 1024 * 1024 + 1))   # over the size limit
+    os.mkfifo(outside / "pipe.ies")
+    (outside / "dir.ies").mkdir()
+    for name in ("huge.ies", "pipe.ies", "dir.ies", "missing.ies"):
+        with pytest.raises(UsdiesError) as exc:
+            read_asset(str(outside / name), roots=(str(inside),))
+        text = str(exc.value)
+        assert "is outside the folders" in text, text
+        for leak in ("bytes", "FIFO", "directory", "No such file"):
+            assert leak not in text, text
+
+
+# -- 8. check-then-open races ----------------------------------------------------------------------
+def test_a_symlink_swapped_while_reading_never_reads_outside(tmp_path: Path) -> None:
+    from usdies.errors import UsdiesError
+    from usdies.usd.assets import read_asset
+
+    inside, outside = tmp_path / "in", tmp_path / "out"
+    inside.mkdir()
+    outside.mkdir()
+    (inside / "real.ies").write_bytes(b"inside")
+    (outside / "secret.ies").write_bytes(b"SECRET")
+    link = inside / "spot.ies"
+    link.symlink_to(inside / "real.ies")
+    swap = ("import os, sys, time\n"
+            "a, b, link = sys.argv[1:4]\n"
+            "end = time.monotonic() + 20\n"
+            "i = 0\n"
+            "while time.monotonic() < end:\n"
+            "    tmp = link + '.swap'\n"
+            "    os.symlink(a if i % 2 else b, tmp)\n"
+            "    os.replace(tmp, link)\n"
+            "    i += 1\n")
+    swapper = subprocess.Popen([sys.executable, "-c", swap, str(inside / "real.ies"),
+                                str(outside / "secret.ies"), str(link)])
+    try:
+        got = {"inside": 0, "refused": 0, "leaked": 0}
+        for _ in range(4000):
+            try:
+                data = read_asset(str(link), roots=(str(inside),))
+            except UsdiesError:
+                got["refused"] += 1
+                continue
+            got["leaked" if data == b"SECRET" else "inside"] += 1
+    finally:
+        swapper.kill()
+        swapper.wait()
+    assert got["leaked"] == 0, got
+    assert got["inside"] > 0 and got["refused"] > 0, got   # both sides of the swap were seen
+
+
+# -- 6. a broken texture in the store is not reused ------------------------------------------------
+def test_textures_and_renderer_files_cut_short_are_made_again(tmp_path: Path) -> None:
+    import OpenImageIO as oiio
+
+    stage = light_stage(tmp_path / "shot" / "shot.usda", lights=1)
+    out = tmp_path / "out"
+    assert cli("process", str(stage), "-o", str(out), "-q").returncode == 0
+    png = next((out / "textures").glob("*.png"))
+    ies = next((out / "textures").glob("*.ies"))
+    whole_png, whole_ies = png.read_bytes(), ies.read_bytes()
+    png.write_bytes(whole_png[: len(whole_png) // 2])   # header intact, pixels cut
+    ies.write_bytes(whole_ies[: len(whole_ies) // 2])
+    shutil.rmtree(out / ".usdies")                        # no record: the store decides
+    assert cli("process", str(stage), "-o", str(out), "-q").returncode == 0
+    assert png.read_bytes() == whole_png and ies.read_bytes() == whole_ies
+    assert not oiio.ImageBuf(str(png)).has_error
+
+
+# -- 10. what TILT files say reaches the report ----------------------------------------------------
+def test_a_tilt_files_warnings_reach_the_report(tmp_path: Path) -> None:
+    stage = light_stage(tmp_path / "shot" / "shot.usda", lights=1)
+    spot = tmp_path / "shot" / "profiles" / "spot.ies"
+    spot.write_bytes(spot.read_bytes().replace(b"TILT=NONE", b"TILT=lamp.tlt"))
+    (spot.parent / "lamp.tlt").write_text("7\n3\n0 45 90\n1 -0.5 0.8\n")
+    r = cli("process", str(stage), "-o", str(tmp_path / "out"), "-q", "--report",
+            str(tmp_path / "r.json"))
+    assert r.returncode == 0, r.stderr
+    (light,) = json.loads((tmp_path / "r.json").read_text())["stages"][0]["lights"]
+    text = " | ".join(light["warnings"])
+    assert "tilt file lamp.tlt, line 1" in text and "bad-tilt-geometry" in text
+    assert "negative-tilt-factor" in text
+    assert "tilt file lamp.tlt" in r.stderr

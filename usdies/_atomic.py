@@ -11,8 +11,42 @@ __all__ = ["TEMP_PREFIX", "atomic_write_bytes", "publish", "remove_stale_tempora
            "temporary_beside"]
 
 TEMP_PREFIX = ".usdies-tmp."
-"""Temporary files are named TEMP_PREFIX + '<pid>.' + the target's name + a random part, so a
-later run can tell the leftovers of a killed process from the files of a running one."""
+"""Temporary files are named TEMP_PREFIX + '<writer>-<pid>.' + the target's name + a random
+part (the writer: :func:`writer_id`), so that a later run can tell the leftovers of a killed
+process of its own machine from the files of a running one, and leaves other machines' alone
+(an output folder shared between hosts or containers, whose process ids mean nothing here)."""
+
+FOREIGN_AGE_S = 24 * 3600.0
+"""A temporary file of another machine (or of a usdies before writer ids) is removed once it
+is this old, seconds: no write takes that long."""
+
+
+def writer_id() -> str:
+    """Eight hex digits naming this machine, boot and PID namespace (hostname, the kernel's
+    boot id, the PID namespace's inode): process ids are only comparable between processes
+    that share all three."""
+    import hashlib
+    import socket
+
+    parts = [socket.gethostname()]
+    for path in ("/proc/sys/kernel/random/boot_id",):
+        try:
+            with open(path) as f:
+                parts.append(f.read().strip())
+        except OSError:
+            pass
+    with contextlib.suppress(OSError):
+        parts.append(os.readlink("/proc/self/ns/pid"))
+    return hashlib.sha256("|".join(parts).encode()).hexdigest()[:8]
+
+
+_WRITER: list[str] = []
+
+
+def _writer() -> str:
+    if not _WRITER:
+        _WRITER.append(writer_id())
+    return _WRITER[0]
 
 
 @contextlib.contextmanager
@@ -23,7 +57,8 @@ def temporary_beside(path: str, suffix: str | None = None) -> Iterator[str]:
     end = suffix if suffix is not None else (os.path.splitext(path)[1] or ".tmp")
     try:
         fd, tmp = tempfile.mkstemp(
-            prefix=f"{TEMP_PREFIX}{os.getpid()}.{os.path.basename(path)}.", suffix=end,
+            prefix=f"{TEMP_PREFIX}{_writer()}-{os.getpid()}.{os.path.basename(path)}.",
+            suffix=end,
             dir=folder)
     except OSError as exc:
         from .errors import UsdiesError
@@ -59,20 +94,34 @@ def atomic_write_bytes(path: str, data: bytes) -> None:
 
 def remove_stale_temporaries(folder: str) -> int:
     """Delete the temporary files that processes no longer running left in `folder` (after a
-    crash or a SIGKILL); those of live processes are kept. Returns how many were removed."""
+    crash or a SIGKILL): this machine's of processes that are gone, and any other's older
+    than :data:`FOREIGN_AGE_S`; those of live processes, and recent ones of other machines
+    (which may be writing them now), are kept. Returns how many were removed."""
+    import time
+
     removed = 0
     try:
         names = os.listdir(folder)
     except OSError:
         return 0
+    me = _writer()
+    now = time.time()
     for name in names:
         if not name.startswith(TEMP_PREFIX):
             continue
-        pid_text = name[len(TEMP_PREFIX):].split(".", 1)[0]
-        if pid_text.isdigit() and _alive(int(pid_text)):
-            continue
+        writer, _sep, pid_text = name[len(TEMP_PREFIX):].split(".", 1)[0].partition("-")
+        path = os.path.join(folder, name)
+        if writer == me and pid_text.isdigit():
+            if _alive(int(pid_text)):
+                continue
+        else:
+            try:
+                if now - os.lstat(path).st_mtime < FOREIGN_AGE_S:
+                    continue
+            except OSError:
+                continue
         with contextlib.suppress(OSError):
-            os.unlink(os.path.join(folder, name))
+            os.unlink(path)
             removed += 1
     return removed
 

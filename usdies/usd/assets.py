@@ -59,37 +59,124 @@ def parse_profile(data: bytes, resolved: str) -> PhotometricProfile:
 
 
 def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
-    """The bytes of a resolved asset, through Ar (works inside .usdz packages).
+    """The bytes of a resolved asset: a file on disk, or a file inside a .usdz package.
 
-    A file on disk must be a regular file no larger than the reader's limit (a directory, a
-    FIFO, a device or a symlink loop is an error, and nothing blocks), and with `roots`, lie
-    inside one of them once symlinks are resolved.
+    A path on disk is checked against `roots` (when given) before anything opens it, then
+    opened once, and what was opened is checked: it must be a regular file (a directory, a
+    FIFO, a device or a symlink loop is an error, and nothing blocks) no larger than the
+    reader's limit, and with `roots` the file the descriptor holds must itself lie inside one
+    of them (a symlink swapped in between the check and the open reads nothing outside).
+    The bytes come from that descriptor; a package's inner file is read from the package
+    through the same descriptor. Other assets (a URI) are read through Ar.
+
+    Raises:
+        UsdiesError: naming the file and what is wrong; a file outside the roots is only
+            said to be outside (not what or how large it is).
     """
-    from pxr import Ar
-
     from ..formats._common import MAX_FILE_BYTES
 
     on_disk, inner = split_package(resolved)
-    if not _is_uri(on_disk):
-        try:
-            st = os.stat(on_disk)
-        except OSError as exc:
-            raise UsdiesError(f"{on_disk}: cannot be read ({exc.strerror or exc})") from None
+    if _is_uri(on_disk):
+        return _read_through_ar(resolved, MAX_FILE_BYTES)
+    if roots is not None and not _inside(on_disk, roots):
+        raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
+                          f"({', '.join(roots)}); {HOW_TO_ALLOW}")
+    try:
+        fd = os.open(on_disk, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
+                     | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0))
+    except OSError as exc:
+        if os.path.isdir(on_disk):
+            raise UsdiesError(f"{on_disk}: is a directory, expected a photometric file") \
+                from None
+        raise UsdiesError(f"{on_disk}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        st = os.fstat(fd)
+        if roots is not None and not _inside(_opened_path(fd, on_disk, st), roots):
+            raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
+                              f"({', '.join(roots)}); {HOW_TO_ALLOW}")
         if stat.S_ISDIR(st.st_mode):
             raise UsdiesError(f"{on_disk}: is a directory, expected a photometric file")
         if not stat.S_ISREG(st.st_mode):
             raise UsdiesError(f"{on_disk}: is not a regular file (a FIFO, socket or device)")
-        if inner is None and st.st_size > MAX_FILE_BYTES:
-            raise UsdiesError(f"{on_disk}: is {st.st_size} bytes, larger than the limit of "
-                              f"{MAX_FILE_BYTES // (1024 * 1024)} MiB")
-        if roots is not None and not _inside(on_disk, roots):
-            raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
-                              f"({', '.join(roots)}); {HOW_TO_ALLOW}")
+        if inner is None:
+            if st.st_size > MAX_FILE_BYTES:
+                raise UsdiesError(f"{on_disk}: is {st.st_size} bytes, larger than the limit "
+                                  f"of {MAX_FILE_BYTES // (1024 * 1024)} MiB")
+            return _read_fd(fd, on_disk, MAX_FILE_BYTES)
+        return _read_packaged(fd, on_disk, inner, resolved, MAX_FILE_BYTES)
+    finally:
+        os.close(fd)
+
+
+def _opened_path(fd: int, path: str, st: os.stat_result) -> str:
+    """The real path of the file descriptor `fd` holds (opened from `path`): from the
+    kernel where it says (Linux /proc, macOS F_GETPATH), else `path`'s real path when it is
+    still that same file (device and inode), else a path no root contains."""
+    proc = f"/proc/self/fd/{fd}"
+    if os.path.islink(proc):
+        return os.readlink(proc)
+    try:
+        import fcntl
+
+        getpath = getattr(fcntl, "F_GETPATH", None)
+        if getpath is not None:
+            raw = fcntl.fcntl(fd, getpath, b"\0" * 1024)
+            return os.fsdecode(raw.split(b"\0", 1)[0])
+    except (ImportError, OSError):
+        pass
+    real = os.path.realpath(path)
+    try:
+        now = os.stat(real)
+    except OSError:
+        return "\0"
+    return real if (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino) else "\0"
+
+
+def _read_fd(fd: int, path: str, limit: int) -> bytes:
+    chunks: list[bytes] = []
+    total = 0
+    while True:
+        try:
+            block = os.read(fd, 1 << 20)
+        except OSError as exc:
+            raise UsdiesError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+        if not block:
+            return b"".join(chunks)
+        total += len(block)
+        if total > limit:
+            raise UsdiesError(f"{path}: is larger than the limit of "
+                              f"{limit // (1024 * 1024)} MiB")
+        chunks.append(block)
+
+
+def _read_packaged(fd: int, package: str, inner: str, resolved: str, limit: int) -> bytes:
+    """A file inside a .usdz (a zip archive of stored files), read through `fd`."""
+    import zipfile
+
+    if "[" in inner:   # a package inside a package: Ar knows how
+        return _read_through_ar(resolved, limit)
+    try:
+        with os.fdopen(os.dup(fd), "rb") as f, zipfile.ZipFile(f) as archive:
+            try:
+                info = archive.getinfo(inner)
+            except KeyError:
+                raise UsdiesError(f"{resolved}: {package} holds no file {inner}") from None
+            if info.file_size > limit:
+                raise UsdiesError(f"{resolved}: is {info.file_size} bytes, larger than the "
+                                  f"limit of {limit // (1024 * 1024)} MiB")
+            return archive.read(info)
+    except (zipfile.BadZipFile, OSError, ValueError) as exc:
+        raise UsdiesError(f"{package}: cannot be read as a package ({exc})") from None
+
+
+def _read_through_ar(resolved: str, limit: int) -> bytes:
+    from pxr import Ar
+
     asset = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(resolved))
     if asset is None:
         raise UsdiesError(f"{resolved}: cannot be opened")
     size = asset.GetSize()
-    if size > MAX_FILE_BYTES:
+    if size > limit:
         raise UsdiesError(f"{resolved}: is {size} bytes, larger than the limit")
     buffer = asset.GetBuffer()  # None for an empty asset
     return bytes(buffer) if buffer is not None else b""

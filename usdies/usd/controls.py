@@ -151,16 +151,43 @@ def light_values(prim: Any, time: float | None = None, *, timed: bool = True
     only time samples are authored), the controls at `time` (see :func:`read_light`)."""
     from pxr import Usd
 
-    attrs = prim.GetAuthoredAttributes()   # (map: no Python line per attribute)
-    values = dict(zip(map(Usd.Attribute.GetName, attrs), map(Usd.Attribute.Get, attrs),
-                      strict=True))
+    attrs = prim.GetAuthoredAttributes()
+    names = list(map(Usd.Attribute.GetName, attrs))   # (map: no Python line per attribute)
+    file_attr = attrs.pop(names.index(F.FILE)) if F.FILE in names else None
+    if file_attr is not None:
+        names.remove(F.FILE)
+    values = dict(zip(names, map(Usd.Attribute.Get, attrs), strict=True))
+    code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
+    if file_attr is not None:
+        values[F.FILE] = _file_value(file_attr, code, timed)
     if timed:
-        code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
         for name in CONTROL_ATTRIBUTES:  # also where only a value clip has them
             attr = prim.GetAttribute(name)
             if attr and (name in values or attr.GetNumTimeSamples()):
-                values[name] = attr.Get(code)
+                values[name] = _file_value(attr, code, timed) if name == F.FILE else \
+                    attr.Get(code)
     return values
+
+
+def _file_value(attr: Any, code: Any, timed: bool) -> Any:
+    """photometric:file's value, without opening a package: USD resolves an asset path when
+    it is read, and resolving a path into a package (``lib.usdz[spot.ies]``) opens the
+    package, before usdies could check it against the allowed roots. So the strongest
+    default opinion is read as authored and a package path is only anchored to the layer
+    that authors it (the texture store checks it, then reads it). Time samples and value
+    clips are read (and resolved) by USD."""
+    from pxr import Sdf
+
+    if timed and (attr.GetNumTimeSamples() or attr.ValueMightBeTimeVarying()):
+        return attr.Get(code)
+    for spec in attr.GetPropertyStack(code):
+        if spec.HasDefaultValue():
+            raw = spec.default
+            if isinstance(raw, Sdf.AssetPath) and "[" in raw.path \
+                    and not raw.path.startswith("`"):
+                return Sdf.AssetPath(raw.path, spec.layer.ComputeAbsolutePath(raw.path))
+            break
+    return attr.Get(code)
 
 
 def settings_of(prim: Any, values: dict[str, Any]) -> LightSettings:

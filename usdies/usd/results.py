@@ -13,6 +13,7 @@ from typing import Any
 
 from ..errors import UsdiesError
 from ..photometry import lamp_flux, tilt_factor
+from ..profile import Severity
 from .assets import relative_asset
 from .controls import LightError, LightSettings, inputs_hash
 from .interop import Target, renderer_intensity
@@ -132,7 +133,8 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
                                 desired_flux=s.desired_flux, flux=rfile.flux,
                                 projected=rfile.projected, exposure=s.exposure,
                                 color=s.emitted_color(), space=s.color_space)
-    warnings = []
+    warnings = [f"profile {s.file}: {d}" for d in profile.diagnostics   # (a TILT file's
+                if d.severity is not Severity.INFO]                        # included)
     if usdlux is None:
         why = (f"a {s.prim_type or 'typeless'} light has no single intensity factor for "
                f"target {target.name}" if s.prim_type not in target.emission else

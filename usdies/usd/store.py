@@ -102,7 +102,7 @@ class TextureStore:
                 .hexdigest()[:24]
             path = os.path.join(self.textures, f"{name}.ies")
             rp = renderer_profile(profile, target, tilt)
-            if not os.path.isfile(path):
+            if not _complete_ies(path, rp):   # (a file cut short by a full disk is not)
                 os.makedirs(self.textures, exist_ok=True)
                 write_ies(rp, path, version="2002")
             self._renderer[key] = RendererFile(path, luminous_flux(rp).value,
@@ -137,7 +137,12 @@ def _read_baked(path: str, profile: PhotometricProfile) -> BakeResult | None:
         if inp is None:
             return None
         spec = inp.spec()
+        # every pixel must decode: a file cut short (a full disk) keeps its header
+        pixels = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        failed = bool(inp.has_error)
         inp.close()
+        if failed or pixels is None or pixels.size != spec.width * spec.height * spec.nchannels:
+            return None
         meta = json.loads(spec.getattribute("ImageDescription") or "{}")
         if meta.get("usdies:sourceSha256") != profile.sha256:
             return None
@@ -151,6 +156,25 @@ def _read_baked(path: str, profile: PhotometricProfile) -> BakeResult | None:
                           None if res in (None, "None") else float(res))
     except Exception:  # unreadable or foreign file: bake again (atomically replacing it)
         return None
+
+
+def _complete_ies(path: str, rp: PhotometricProfile) -> bool:
+    """Whether the renderer-facing file at `path` is there and reads back to `rp` (written
+    files read back exactly; a truncated or foreign one does not)."""
+    import numpy as np
+
+    from ..formats import read_profile
+
+    if not os.path.isfile(path):
+        return False
+    try:
+        got = read_profile(path)
+    except (UsdiesError, OSError):
+        return False
+    return bool(got.candela.shape == rp.candela.shape
+                and np.array_equal(got.candela, rp.candela)
+                and np.array_equal(got.vertical_angles, rp.vertical_angles)
+                and np.array_equal(got.horizontal_angles, rp.horizontal_angles))
 
 
 def prepare_output(outdir: str) -> None:
