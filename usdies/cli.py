@@ -32,10 +32,13 @@ def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
     EULUMDAT lamp set only), ``luminaire_flux_lm`` the luminaire's declared output
     (:func:`~usdies.photometry.luminaire_flux`: EULUMDAT LORL x lamp flux), None where the
     file declares none."""
+    from .claims import check_claims
+
     v, h = p.vertical_angles, p.horizontal_angles
     e = p.eulumdat
     beam = beam_angles(p)
     field = beam_angles(p, 0.1)
+    flux = luminous_flux(p).value
     return {
         "path": p.source_path,
         "sha256": p.sha256,
@@ -46,7 +49,7 @@ def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
         "vertical_angles": {"count": int(v.size), "first": float(v[0]), "last": float(v[-1])},
         "horizontal_angles": {"count": int(h.size), "first": float(h[0]), "last": float(h[-1])},
         "max_candela": p.max_candela,
-        "flux_lm": luminous_flux(p).value,
+        "flux_lm": flux,
         "lamp_flux_lm": lamp_flux(p),
         "luminaire_flux_lm": luminaire_flux(p),
         "beam_angle_deg": {"c0_c180": beam.c0_c180, "c90_c270": beam.c90_c270},
@@ -68,6 +71,10 @@ def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
             {"code": d.code, "severity": d.severity.value, "line": d.line, "column": d.column,
              "message": d.message}
             for d in p.diagnostics
+        ],
+        "claims": [   # what the file claims that its data contradict (usdies.claims)
+            {"code": d.code, "severity": d.severity.value, "message": d.message}
+            for d in check_claims(p, flux)
         ],
     }
 
@@ -94,6 +101,8 @@ def _print_table(s: dict[str, Any], out: TextIO) -> None:
         ("tilt", "none" if s["tilt"] is None else
          f"{s['tilt']['source']}, geometry {s['tilt']['geometry']}, {s['tilt']['count']} angles"),
         ("diagnostics", str(len(s["diagnostics"])) if s["diagnostics"] else "none"),
+        ("claims", f"{len(s['claims'])} contradicted by the data" if s["claims"] else
+         "consistent with the data"),
     ]
     print(s["path"], file=out)
     for k, v in rows:
@@ -101,6 +110,8 @@ def _print_table(s: dict[str, Any], out: TextIO) -> None:
     for d in s["diagnostics"]:
         where = f"line {d['line']}" if d["line"] is not None else "file"
         print(f"    {d['severity']:<7} {d['code']:<22} {where}: {d['message']}", file=out)
+    for d in s["claims"]:
+        print(f"    claim   {d['code']:<22} {d['message']}", file=out)
 
 
 def _angles(a: dict[str, float | None]) -> str:
@@ -128,6 +139,10 @@ def _cmd_inspect(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             print(json.dumps(summary), file=out)
         else:
             _print_table(summary, out)
+        if args.strict and summary["claims"]:   # a claim its data contradict fails the file
+            status = 1
+            first = summary["claims"][0]
+            print(f"error: {path}: {first['code']}: {first['message']}", file=err)
     return status
 
 
@@ -170,7 +185,8 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     reports = process(stages, args.output, jobs=args.jobs,
                       progress=False if args.quiet else None,
                       allow_roots=tuple(args.allow_root or ()), target=args.target,
-                      layer_format=args.layer_format, shard=args.shard)
+                      layer_format=args.layer_format, shard=args.shard,
+                      strict=args.strict)
     for r in reports:
         if r.error:
             print(f"error: {r.error}", file=err)
@@ -435,7 +451,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true",
                    help="one JSON object per file on its own line, for pipelines")
     p.add_argument("--strict", action="store_true",
-                   help="fail a file on its first deviation from the format")
+                   help="fail a file on its first deviation from the format, or on a claim its "
+                        "data contradict (a declared flux, a pole, a downward fraction)")
     p.add_argument("--format", choices=format_names(),
                    help="read every file as this format (default: by suffix, else content; "
                         "a file whose content is another format than its suffix says is read "
@@ -456,6 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="parallel processes (default 1)")
     p.add_argument("--report", metavar="FILE", help="write a JSON report of the run")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--strict", action="store_true",
+                   help="a profile whose claims its data contradict (a declared flux, a pole, "
+                        "a downward fraction) fails its lights instead of a warning")
     p.add_argument("--allow-root", action="append", metavar="DIR",
                    help="a folder profiles may also be read from (besides the folders of the "
                         "stage's layers); repeatable")

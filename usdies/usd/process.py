@@ -200,7 +200,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
                   target: str = DEFAULT_TARGET,
                   batch_outputs: frozenset[str] = frozenset(),
                   layer_format: str = "auto",
-                  progress: Progress | None = None) -> StageReport:
+                  progress: Progress | None = None, strict: bool = False) -> StageReport:
     """Process one stage into `outdir` (see the module notes). Never raises for bad input:
     problems are in the report.
 
@@ -216,6 +216,9 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             ``usdc``.
         progress: called as the stage's lights are read, computed and authored
             (:data:`Progress`), for a per-light progress bar on long stages.
+        strict: a profile whose claims its data contradict (:mod:`usdies.claims`: a
+            declared flux, a pole, a downward fraction) fails its lights instead of being
+            reported as a warning.
 
     Raises:
         UsdiesError: `target` is not a known target (a usage error, not bad input).
@@ -234,7 +237,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     except UsdiesError as exc:
         report.error = str(exc)
         return report
-    run_settings = {"stage": os.path.realpath(stage_path), "target": target,
+    run_settings = {"stage": os.path.realpath(stage_path), "target": target, "strict": strict,
                     "layer_format": layer_format, "outputs": [root_out, photo_out],
                     "allow_roots": sorted(os.path.realpath(r) for r in allow_roots)}
     recorded = unchanged_report(outdir, root_out, run_settings)
@@ -304,7 +307,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             computed[s] = sha
             continue
         try:
-            computed[s] = compute_result(s, sha, store, outdir, photo_out, renderers)
+            computed[s] = compute_result(s, sha, store, outdir, photo_out, renderers,
+                                         strict=strict)
         except LightError as exc:
             computed[s] = exc
     timelines: dict[LightKey, Timeline | LightError] = {}
@@ -699,14 +703,15 @@ def _end_with_parent() -> None:
     threading.Thread(target=watch, name="usdies-parent-watch", daemon=True).start()
 
 
-def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str], str]
+def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str], str, bool]
                  ) -> StageReport:
-    stage_path, outdir, roots, target, outputs, layer_format = args
+    stage_path, outdir, roots, target, outputs, layer_format, strict = args
     store = _worker_stores.setdefault(outdir, TextureStore(os.path.abspath(outdir)))
     try:
         return process_stage(stage_path, outdir, store=store, allow_roots=roots, target=target,
                              batch_outputs=outputs, layer_format=layer_format,
-                             progress=_worker_progress[0] if _worker_progress else None)
+                             progress=_worker_progress[0] if _worker_progress else None,
+                             strict=strict)
     except Exception as exc:  # a bug or a USD crash in one stage must not lose the others
         return StageReport(stage=stage_path, output=None,
                            error=f"{stage_path}: internal error: {type(exc).__name__}: {exc}")
@@ -725,7 +730,7 @@ def shard_of(stage_path: str, shards: int) -> int:
 def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | None = None,
             allow_roots: tuple[str, ...] = (),
             target: str = DEFAULT_TARGET, layer_format: str = "auto",
-            shard: tuple[int, int] = (1, 1)) -> list[StageReport]:
+            shard: tuple[int, int] = (1, 1), strict: bool = False) -> list[StageReport]:
     """Process many stages into `outdir`, in `jobs` parallel processes.
 
     `allow_roots`: folders profiles may be read from besides the stages' own; `target`: the
@@ -733,7 +738,7 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
     (see :func:`process_stage`). `shard` ``(i, n)``: process only the stages of shard `i` of
     `n` (:func:`shard_of`); the outputs are planned over all of `stages` all the same, so
     that shards of one list run on many machines into one folder refuse exactly what one run
-    of the whole list would.
+    of the whole list would. `strict`: see :func:`process_stage`.
 
     A progress bar is shown on a terminal (`progress` None: when stderr is a TTY). Reports
     come back in the order of `stages` (those of the shard); a stage that fails never stops
@@ -777,8 +782,8 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
             refused[s] = (f"{s}: the run would write over this input (another stage's output "
                           "is named after it); choose another output folder")
     mine = [s for s in stages if shards == 1 or shard_of(s, shards) == index]
-    work = [(s, outdir, tuple(allow_roots), target, outputs, layer_format) for s in mine
-            if s not in refused]
+    work = [(s, outdir, tuple(allow_roots), target, outputs, layer_format, strict)
+            for s in mine if s not in refused]
     bars = _Bars(len(work)) if show else None
     reports: list[StageReport] = []
     if jobs <= 1 or len(work) <= 1:

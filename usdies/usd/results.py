@@ -88,8 +88,26 @@ class Timeline:
         return tuple(dict.fromkeys([self.default, *(r for _t, r in self.samples)]))
 
 
+_CLAIMS: dict[str, tuple[str, ...]] = {}
+"""What each profile (by sha256) claims that its data contradict, as report lines."""
+
+
+def claims_of(sha: str, profile: Any, flux: float) -> tuple[str, ...]:
+    """The profile's contradicted claims (:func:`usdies.claims.check_claims`) as warning
+    lines, once per profile content."""
+    if sha not in _CLAIMS:
+        from ..claims import check_claims
+
+        if len(_CLAIMS) > 4096:
+            _CLAIMS.clear()
+        _CLAIMS[sha] = tuple(f"the file's claims contradict its data: {d.code}: {d.message}"
+                             for d in check_claims(profile, flux))
+    return _CLAIMS[sha]
+
+
 def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
-                   override_layer: str, target: Target) -> LightResult:
+                   override_layer: str, target: Target, *, strict: bool = False
+                   ) -> LightResult:
     """The results for a light's controls, once the store has baked its profile.
 
     Args:
@@ -100,14 +118,20 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
         override_layer: path of the override layer the results are authored in (asset paths
             are relative to it).
         target: the renderers the UsdLux inputs are authored for.
+        strict: a claim of the file that its data contradict (:mod:`usdies.claims`) fails
+            the light instead of being a warning.
 
     Raises:
-        LightError: the bake failed, or mask mode on a profile that emits no light.
+        LightError: the bake failed, mask mode on a profile that emits no light, or (strict)
+            a contradicted claim.
     """
     try:
         result, profile = store.result(sha, s.layout, s.tolerance)
     except UsdiesError as exc:
         raise LightError(str(exc), s.file) from None
+    claims = claims_of(sha, profile, result.flux)
+    if strict and claims:
+        raise LightError(f"{claims[0]} (--strict)", s.file)
     f = tilt_factor(profile, s.tilt)
     max_int = result.max_intensity * f
     flux = result.flux * f
@@ -135,6 +159,7 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
                                 color=s.emitted_color(), space=s.color_space)
     warnings = [f"profile {s.file}: {d}" for d in profile.diagnostics   # (a TILT file's
                 if d.severity is not Severity.INFO]                        # included)
+    warnings += claims
     if usdlux is None:
         why = (f"a {s.prim_type or 'typeless'} light has no single intensity factor for "
                f"target {target.name}" if s.prim_type not in target.emission else
