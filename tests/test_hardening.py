@@ -12,10 +12,12 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from pxr import Sdf
+from system import tmpfs
 
 import usdies
 from usdies._atomic import TEMP_PREFIX
@@ -192,18 +194,9 @@ def test_four_concurrent_workers_give_the_bytes_of_one(tmp_path: Path) -> None:
 
 
 @pytest.fixture
-def tiny_disk(tmp_path: Path):  # type: ignore[no-untyped-def]
-    mnt = tmp_path / "disk"
-    mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)],
-                       capture_output=True, text=True, check=False)
-    if r.returncode != 0:
-        msg = f"cannot mount a small tmpfs: {r.stderr.strip()}"
-        if os.environ.get("CI"):
-            pytest.fail(msg)
-        pytest.skip(msg)
-    yield mnt
-    subprocess.run(["umount", str(mnt)], check=False)
+def tiny_disk(tmp_path: Path) -> Iterator[Path]:
+    with tmpfs(tmp_path / "disk", "64k") as mnt:
+        yield mnt
 
 
 def test_a_full_disk_is_a_clear_error_with_nothing_half_written(tmp_path: Path,

@@ -10,10 +10,12 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from pxr import Sdf
+from system import need, tmpfs
 
 from usdies.usd import schema as S
 
@@ -130,19 +132,10 @@ def _alive(pid: int) -> bool:
 
 # -- 5. a clear error for every bad argument -----------------------------------------------------
 @pytest.fixture
-def small_disk(tmp_path: Path):  # type: ignore[no-untyped-def]
+def small_disk(tmp_path: Path) -> Iterator[Path]:
     """A tmpfs (root ignores permission bits: a read-only mount is what refuses root)."""
-    mnt = tmp_path / "disk"
-    mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)],
-                       capture_output=True, text=True, check=False)
-    if r.returncode != 0:
-        msg = f"cannot mount a tmpfs: {r.stderr.strip()}"
-        if os.environ.get("CI"):
-            pytest.fail(msg)
-        pytest.skip(msg)
-    yield mnt
-    subprocess.run(["umount", str(mnt)], check=False)
+    with tmpfs(tmp_path / "disk", "16m") as mnt:
+        yield mnt
 
 
 def read_only(mnt: Path) -> None:
@@ -198,11 +191,7 @@ def test_a_temporary_of_another_pid_namespace_is_left_alone(tmp_path: Path) -> N
     output folder; a run here must not take its process id for one of its own dead ones."""
     probe = subprocess.run(["unshare", "--pid", "--fork", "--mount-proc", "true"],
                            capture_output=True, text=True, check=False)
-    if probe.returncode != 0:
-        msg = f"cannot make a PID namespace: {probe.stderr.strip()}"
-        if os.environ.get("CI"):
-            pytest.fail(msg)
-        pytest.skip(msg)
+    need(probe.returncode == 0, f"cannot make a PID namespace: {probe.stderr.strip()}")
     folder = tmp_path / "shared"
     folder.mkdir()
     hold = ("import sys, time; from usdies._atomic import temporary_beside\n"
@@ -260,11 +249,8 @@ def outside_package(tmp_path: Path) -> tuple[Path, Path]:
 
 def strace() -> str:
     exe = shutil.which("strace")
-    if exe is None:
-        msg = "strace is not installed (.ci/run installs it)"
-        if os.environ.get("CI"):
-            pytest.fail(msg + " (CI is set: the file-open audit must run)")
-        pytest.skip(msg)
+    need(exe is not None, "strace is not installed (.ci/run installs it)")
+    assert exe is not None
     return exe
 
 
