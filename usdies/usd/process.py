@@ -366,14 +366,15 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         export_if_changed(layer, photo_out)
         export_if_changed(root, root_out)
     except OSError as exc:
-        report.error = f"{root_out}: cannot write the output: {exc.strerror or exc}"
+        report.error = (f"{stage_path}: cannot write the output {root_out}: "
+                        f"{exc.strerror or exc}")
         return report
     except UsdiesError as exc:   # a temporary file that cannot be made: a read-only folder
-        report.error = f"{root_out}: cannot write the output: {exc}"
+        report.error = f"{stage_path}: cannot write the output {root_out}: {exc}"
         return report
     except Tf.ErrorException as exc:  # USD's writer: e.g. the disk is full
         reason = "No space left on device" if "No space left" in str(exc) else _tf_message(exc)
-        report.error = f"{root_out}: cannot write the output: {reason}"
+        report.error = f"{stage_path}: cannot write the output {root_out}: {reason}"
         return report
     tick(stage_path, "writing", total, total)
     report.output = root_out
