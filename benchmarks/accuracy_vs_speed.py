@@ -8,18 +8,24 @@
    b. on every profile of the corpus, against the exact integral of its interpolant.
 2. Textures: reconstruction error against size and bit depth for each layout (1D, 2D) on the
    corpus, and the auto bake's choice for every profile (layout, size, dtype, error, time).
+3. The cost of a bake against the cost of writing its image: the 1D auto bake with its PNG
+   write, side by side (interleaved, profile by profile) with a bare OpenImageIO write of the
+   same image, on every corpus profile the auto bake gives a 1D texture; twice over: the same
+   file (pixels and metadata: the same bytes, which is checked) and the pixels alone
+   (``bake_vs_write`` in the JSON line; ``--bake-vs-write`` runs this part alone).
 
 Writes ``results/flux_*.csv``, ``results/bake_*.csv`` and PNG charts (matplotlib, the
 ``chart`` extra) into ``benchmarks/results/``; the last line of output is one JSON object with
 the headline figures.
 
-    .venv/bin/python benchmarks/accuracy_vs_speed.py [--quick] [--out DIR]
+    .venv/bin/python benchmarks/accuracy_vs_speed.py [--quick] [--bake-vs-write] [--out DIR]
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import gc
 import json
 import math
 import statistics
@@ -35,7 +41,7 @@ import numpy as np
 
 import usdies
 from usdies import PhotometricProfile, make_profile
-from usdies.bake import choose_bake
+from usdies.bake import DEFAULT_TOLERANCE, choose_bake
 from usdies.photometry import luminous_flux
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -144,6 +150,82 @@ def bake_sweep(profiles: list[tuple[str, PhotometricProfile]], quick: bool) \
     return sweep, choices
 
 
+def bake_against_write(profiles: list[tuple[str, PhotometricProfile]],
+                       repeats: int) -> dict[str, Any]:
+    """The 1D auto bake with its PNG write, side by side with a bare OpenImageIO write of the
+    same image (ImageOutput create, open, write_image, close; nothing else), on every profile
+    whose auto bake is 1D.
+
+    Interleaved: each round times, profile after profile, the bake, then the bare write of the
+    same file (the same pixels and attributes: the same bytes, checked once per profile), then
+    the bare write of its pixels alone; a load that comes and goes slows all three alike. Each
+    figure is the shortest of `repeats` rounds per profile, with the garbage collector off.
+    Every file is written under a new name, as the processor writes each texture once under a
+    content-addressed name (rewriting one file costs ext4 a forced allocation that is no part
+    of either); the files are removed between rounds, outside the timings.
+    """
+    import OpenImageIO as oiio
+
+    from usdies.bake import _attributes, _pixels, _prepare
+
+    types = {"uint8": oiio.UINT8, "uint16": oiio.UINT16, "half": oiio.HALF,
+             "float": oiio.FLOAT}
+    tmp = Path(tempfile.mkdtemp(prefix="usdies-bench-write-"))
+    jobs = []
+    for name, p in profiles:
+        job = _prepare(p, tmp / "probe", layout="auto", tolerance=DEFAULT_TOLERANCE, size=None,
+                       dtype=None)
+        if job.result.layout == "1d":
+            jobs.append((name, p, job, _pixels(job.texels), _attributes(job.meta)))
+
+    def bare(path: Path, pixels: Any, dtype: str, attributes: dict[str, Any]) -> None:
+        spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], 1, types[dtype])
+        for k, v in attributes.items():
+            spec.attribute(k, v)
+        out = oiio.ImageOutput.create(str(path))
+        if out is None or not out.open(str(path), spec) or not out.write_image(pixels) \
+                or not out.close():
+            raise RuntimeError(f"{path}: {oiio.geterror()}")
+
+    best = {k: [math.inf] * len(jobs) for k in ("bake", "same_file", "pixels")}
+    same_bytes = 0
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        for r in range(repeats):
+            for i, (_, p, job, pixels, attributes) in enumerate(jobs):
+                dtype = job.result.dtype
+                t0 = time.perf_counter()
+                res = usdies.bake_profile(p, tmp / f"b{r}.{i}")
+                t1 = time.perf_counter()
+                bare(tmp / f"f{r}.{i}.png", pixels, dtype, attributes)
+                t2 = time.perf_counter()
+                bare(tmp / f"p{r}.{i}.png", pixels, dtype, {})
+                t3 = time.perf_counter()
+                for key, t in (("bake", t1 - t0), ("same_file", t2 - t1), ("pixels", t3 - t2)):
+                    best[key][i] = min(best[key][i], t)
+                if r == 0:
+                    same_bytes += Path(res.path).read_bytes() == \
+                        (tmp / f"f{r}.{i}.png").read_bytes()
+            for f in tmp.iterdir():
+                f.unlink()
+    finally:
+        if enabled:
+            gc.enable()
+    tmp.rmdir()
+    total = {k: sum(v) for k, v in best.items()}
+    return {
+        "profiles": len(jobs),
+        "repeats": repeats,
+        "same_bytes": same_bytes,
+        "bake_ms_median": round(statistics.median(best["bake"]) * 1e3, 4),
+        "bare_same_file_ms_median": round(statistics.median(best["same_file"]) * 1e3, 4),
+        "bare_pixels_ms_median": round(statistics.median(best["pixels"]) * 1e3, 4),
+        "ratio_vs_same_file": round(total["bake"] / total["same_file"], 2),
+        "ratio_vs_pixels": round(total["bake"] / total["pixels"], 2),
+    }
+
+
 def charts(out: Path, analytic: list[dict[str, Any]], corpus: list[dict[str, Any]],
            sweep: list[dict[str, Any]], choices: list[dict[str, Any]]) -> list[str]:
     try:
@@ -248,9 +330,20 @@ def charts(out: Path, analytic: list[dict[str, Any]], corpus: list[dict[str, Any
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer sample counts and 2D sizes")
+    ap.add_argument("--bake-vs-write", action="store_true",
+                    help="only the side-by-side 1D bake against its bare image write")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.bake_vs_write:
+        profiles = corpus_profiles()
+        if not profiles:
+            print(f"no corpus at {CORPUS}", file=sys.stderr)
+            return 1
+        print(json.dumps({"benchmark": "accuracy_vs_speed",
+                          "bake_vs_write": bake_against_write(profiles, 7 if args.quick
+                                                              else 15)}))
+        return 0
     sizes = [2 ** k for k in range(8, 21, 2 if args.quick else 1)]
     analytic: list[dict[str, Any]] = []
     for name, p, ref in analytic_profiles():
@@ -263,6 +356,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, p in profiles:
         corpus += flux_rows(name, p, luminous_flux(p).value, sizes, "corpus")
     sweep, choices = bake_sweep(profiles, args.quick)
+    versus_write = bake_against_write(profiles, 7 if args.quick else 15)
     write_csv(args.out / "flux_analytic.csv", analytic)
     write_csv(args.out / "flux_corpus.csv", corpus)
     write_csv(args.out / "bake_sweep.csv", sweep)
@@ -292,6 +386,7 @@ def main(argv: list[str] | None = None) -> int:
         "auto_bake_profiles": len(choices),
         "auto_bake_layouts": {k: sum(c["layout"] == k for c in choices) for k in ("1d", "2d")},
         "auto_bake_1d_ms_with_write_median": round(statistics.median(one_d), 3),
+        "bake_vs_write": versus_write,
         "charts": written,
     }
     print(json.dumps(headline))

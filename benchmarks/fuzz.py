@@ -13,7 +13,10 @@ processes, and any input can be rebuilt with :func:`fuzzing.make_input`.
 
 Progress goes to stderr; the last line of stdout is one JSON object with the figures: inputs
 tried, parsed, UsdiesErrors, other exceptions (must be 0), invalid results and timeouts (must
-be 0), the slowest input and its mutations (must stay under 1 s), peak memory (the largest
+be 0), the slowest input, its mutations, the stage it was decided in, whether it was baked,
+its candela values and its seconds per million of them (must stay under 1 s; and the
+largest parsed input's values, seconds and seconds per million: README's "at most ... per
+million candela values" is the bound both are held to), peak memory (the largest
 ru_maxrss of the main process and the workers, under 500 MB; and the largest Python heap of an
 input, traced by tracemalloc on one input in ``--trace-every``, in a second run so that the
 timings stay untraced), the numpy RuntimeWarnings seen, the time to read each of the large
@@ -99,7 +102,7 @@ def _run_one(index: int) -> dict[str, Any]:
         "index": index, "status": out.status, "seconds": out.seconds, "kind": inp.kind,
         "seed_file": inp.seed_file, "bytes": len(inp.data), "error": out.error,
         "traceback": out.traceback, "baked": out.baked, "stage": out.stage,
-        "warnings": out.runtime_warnings, "heap": heap,
+        "warnings": out.runtime_warnings, "heap": heap, "values": out.values,
         "rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
         "code": out.error.split(":", 1)[0] if out.error else None,
     }
@@ -112,6 +115,13 @@ def _signature(r: dict[str, Any]) -> str:
     where = f"{os.path.basename(frames[-1][0])}:{frames[-1][1]}:{frames[-1][2]}" if frames \
         else "?"
     return f"{r['code']} at {where}"
+
+
+def _per_million(r: dict[str, Any]) -> float | None:
+    """An input's seconds per million candela values (None when it did not parse: then its
+    cost is that of refusing its bytes, which has no candela values to count)."""
+    values = int(r.get("values") or 0)
+    return float(f"{float(r['seconds']) / values * 1e6:.3g}") if values else None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -148,6 +158,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     warned_inputs = 0
     baked = 0
     slowest: dict[str, Any] = {"seconds": 0.0}
+    largest: dict[str, Any] = {"values": 0, "seconds": 0.0}
     peak_heap: dict[str, Any] = {"heap": 0}
     worker_rss = 0
     bad: list[dict[str, Any]] = []
@@ -164,6 +175,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 warn_msgs.update(str(m) for m in r["warnings"])
             if float(r["seconds"]) > float(slowest["seconds"]):
                 slowest = r
+            if int(r["values"]) > int(largest["values"]):
+                largest = r
             if int(r["heap"]) > int(peak_heap["heap"]):
                 peak_heap = r
             worker_rss = max(worker_rss, int(r["rss"]))
@@ -218,6 +231,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "slowest_kind": slowest.get("kind"),
         "slowest_input": slowest.get("index"),
         "slowest_seed_file": slowest.get("seed_file"),
+        "slowest_stage": slowest.get("stage"),
+        "slowest_baked": slowest.get("baked"),
+        "slowest_values": slowest.get("values", 0),
+        "slowest_s_per_million_values": _per_million(slowest),
+        "largest_values": largest["values"],
+        "largest_s": round(float(largest["seconds"]), 4),
+        "largest_s_per_million_values": _per_million(largest),
         "peak_rss_mb": round(max(self_rss, children, worker_rss) / 1024, 1),
         "peak_heap_mb": round(int(peak_heap["heap"]) / 2**20, 1),
         "peak_heap_kind": peak_heap.get("kind"),

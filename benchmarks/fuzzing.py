@@ -460,6 +460,9 @@ class Outcome:
     """Where the outcome was decided: ``read``, ``flux`` or ``bake``."""
     runtime_warnings: list[str] = field(default_factory=list)
     """Messages of the RuntimeWarnings (numpy overflow, invalid value...) raised on the way."""
+    values: int = 0
+    """Candela values of the profile read (0 when the input did not parse): what the cost of
+    reading, integrating and baking it may grow with."""
 
 
 def profile_problems(profile: usdies.PhotometricProfile) -> list[str]:
@@ -523,6 +526,7 @@ def check(data: bytes, fmt: str | None, *, strict: bool = False, bake_to: str | 
                 fh.write(tilt)
     stage = "read"
     baked = False
+    values = 0
     flux: float | None = None
     error: str | None = None
     tb: str | None = None
@@ -540,6 +544,7 @@ def check(data: bytes, fmt: str | None, *, strict: bool = False, bake_to: str | 
         warnings.simplefilter("always", RuntimeWarning)
         try:
             profile = usdies.read_profile(source, format=fmt, strict=strict)
+            values = int(profile.candela.size)
             problems = profile_problems(profile)
             stage = "flux"
             flux = usdies.luminous_flux(profile).value
@@ -578,7 +583,7 @@ def check(data: bytes, fmt: str | None, *, strict: bool = False, bake_to: str | 
         status, error = "invalid", "; ".join(problems)
     msgs = [f"{w.message} ({os.path.basename(w.filename)}:{w.lineno})" for w in caught
             if issubclass(w.category, RuntimeWarning)]
-    return Outcome(status, seconds, error, tb, flux, baked, stage, msgs)
+    return Outcome(status, seconds, error, tb, flux, baked, stage, msgs, values)
 
 
 @dataclass(frozen=True)

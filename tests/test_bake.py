@@ -183,3 +183,26 @@ def test_auto_bake_meets_its_tolerance_on_every_corpus_profile() -> None:
         assert choice.error <= 0.005, (path.name, choice)
         done += 1
     assert done >= 130
+
+
+def test_a_missed_tolerance_says_why_once_and_a_met_one_says_nothing(tmp_path: Path) -> None:
+    """The asymmetry a 1D texture cannot hold: the most accurate 1D texture is baked, and the
+    result (and the image's metadata) carry the one sentence a report shows; its error is the
+    RMS of that texture's deviation from the profile, which the sentence quotes."""
+    p = asymmetric()
+    r = usdies.bake_profile(p, tmp_path / "forced", layout="1d")
+    assert not r.met_tolerance and r.unreachable is not None
+    assert "0.005" in r.unreachable and "1D" in r.unreachable
+    assert f"{r.error:.3g}" in r.unreachable and f"{r.width} x 1 {r.dtype}" in r.unreachable
+    _, meta = read_texture(r.path)
+    assert meta["usdies:unreachable"] == r.unreachable
+    # the most accurate of every 1D size at that depth: none does better
+    every = [choose_bake(p, layout="1d", size=n, dtype=r.dtype)[0].error
+             for n in usdies.bake._SIZES_1D]
+    assert r.error == min(every)
+    forced, _ = choose_bake(spot(sigma_deg=2.0), size=8, dtype="uint8", tolerance=1e-4)
+    assert forced.unreachable is not None and "forced size or depth" in forced.unreachable
+    ok = usdies.bake_profile(spot(), tmp_path / "ok")
+    assert ok.met_tolerance and ok.unreachable is None
+    _, meta = read_texture(ok.path)
+    assert "usdies:unreachable" not in meta

@@ -108,3 +108,18 @@ def test_the_shrinker_finds_a_minimal_failing_input() -> None:
     data = b"a\nbb\nccc\nNEEDLE\nddd\n"
     small = fuzzing.shrink(data, lambda d: b"NEEDLE" in d)
     assert small == b"NEEDLE"
+
+
+def test_an_outcome_counts_the_candela_values_its_cost_is_judged_by() -> None:
+    """benchmarks/fuzz.py reports the slowest input's seconds per million candela values:
+    the count is the parsed table's, 0 for an input that does not parse."""
+    data = (b"IESNA:LM-63-2002\nTILT=NONE\n1 1000 1 3 2 1 2 0 0 0 1 1 10\n0 45 90\n0 90\n"
+            b"100 50 0 100 50 0\n")
+    out = fuzzing.check(data, "ies")
+    assert out.status == "parsed" and out.values == 6
+    bad = fuzzing.check(data[:40], "ies")
+    assert bad.status == "usdies-error" and bad.values == 0
+    from fuzz import _per_million
+
+    assert _per_million({"seconds": 0.5, "values": 2_000_000}) == 0.25
+    assert _per_million({"seconds": 0.5, "values": 0}) is None

@@ -297,3 +297,54 @@ def test_type_b_bake_reports_its_resampling_error(tmp_path: object) -> None:
     assert r.resampling_error is not None and r.resampling_error < 1e-3
     assert r.flux == pytest.approx(luminous_flux(p).value)
     assert r.met_tolerance
+
+
+def _grid_cases() -> list[usdies.PhotometricProfile]:
+    rng = np.random.default_rng(11)
+    out = []
+    for h in ([0], [0, 30, 90], [0, 45, 90, 135, 180], [90, 180, 270],
+              list(np.arange(0, 360, 15.0)), list(np.arange(0, 360.1, 15.0)),
+              [10, 50, 200, 300]):
+        for v in ([0, 90, 180], [0, 5, 10, 40, 90], [30]):
+            out.append(make_profile(v, h, rng.random((len(h), len(v))) * 100))
+    for ptype in (usdies.PhotometricType.A, usdies.PhotometricType.B):
+        out.append(make_profile([-90, 0, 45, 90], [0, 30, 90], rng.random((3, 4)) * 100,
+                                photometric_type=ptype))
+    return out
+
+
+def test_intensity_grid_is_intensity_at_on_every_grid_point() -> None:
+    """The separable evaluation the bake's 2D textures use gives the very numbers of
+    intensity_at on the broadcast grid: every symmetry, a 0-360 set with and without its
+    closing plane, one vertical angle, C outside 0..360, gamma outside 0..180, types A/B."""
+    rng = np.random.default_rng(2)
+    c = np.concatenate([rng.random(60) * 720 - 360, [0, 90, 180, 270, 360, 359.9999995]])
+    g = np.concatenate([rng.random(40) * 200 - 10, [0, 30, 90, 180]])
+    for p in _grid_cases():
+        want = intensity_at(p, c[None, :], g[:, None])
+        got = usdies.photometry.intensity_grid(p, c, g)
+        assert got.shape == (g.size, c.size)
+        assert np.array_equal(got, want), p.symmetry
+
+
+def test_integrals_in_blocks_of_rows_are_the_whole_table_integrals(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Large tables are integrated in blocks of rows with the running sum carried over: the
+    same additions in the same order, so the same numbers, as one block (forced here on small
+    tables); and against the closed form, 4 pi A for A (1 + k cos C sin gamma) on a full
+    circle (the cos C term integrates to zero on any even grid of planes)."""
+    from usdies import photometry
+
+    whole = [(luminous_flux(p).value, photometry._c_integral(p) if p.photometric_type
+              is usdies.PhotometricType.C else None) for p in _grid_cases()]
+    monkeypatch.setattr(photometry, "BLOCK_VALUES", 7)
+    for p, (flux, c_int) in zip(_grid_cases(), whole, strict=True):
+        assert luminous_flux(p).value == flux
+        if c_int is not None:
+            assert np.array_equal(photometry._c_integral(p), c_int)
+    v = np.linspace(0, 180, 61)
+    h = np.linspace(0, 360, 97, endpoint=False)
+    p = make_profile(v, h, 100 * (1 + 0.5 * np.cos(np.radians(h))[:, None]
+                                  * np.sin(np.radians(v))[None, :]))
+    assert luminous_flux(p).value == pytest.approx(400 * math.pi, rel=1e-13)
+    np.testing.assert_allclose(photometry.mean_over_c(p), 100.0, rtol=1e-13)

@@ -21,6 +21,14 @@ maximum) weighted by solid angle, of the difference between the texture's recons
 the profile's interpolated intensity, as a fraction of the profile's peak candela. The test
 directions are evenly spaced in gamma (and C), shifted so they never fall on texel centres. ``auto``
 picks the layout, size and bit depth with the fewest bytes that keep it under ``tolerance``.
+A tolerance that no texture meets is clamped to what the bake can reach: the most accurate
+texture is baked (for 2D: of the 2:1 sizes and the largest tall and wide ones, the others
+not searched) and ``BakeResult.unreachable`` says so in one sentence for a report.
+
+Cost: the 1D candidates share one view of the profile at the test directions (computed once
+per profile; the directions once per process), so each size and depth costs O(1024); the
+profile's integrals and that view are computed in blocks of rows, in time and memory that grow
+with the candela table, and the 2D texels row block by row block from each axis located once.
 
 Images are written through OpenImageIO: uint8 and uint16 as PNG, half and float as OpenEXR,
 and a mip-mapped ``.tx`` through OpenImageIO's texture maker when the path asks for it.
@@ -28,30 +36,36 @@ and a mip-mapped ``.tx`` through OpenImageIO's texture maker when the path asks 
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import json
 import math
 import os
 import re
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from ._atomic import publish, temporary_beside
-from ._image import write_image
+from ._image import check_complete, write_image
 from ._version import __version__
 from .errors import UsdiesError
 from .photometry import (
+    _c_integral,
+    _exact,
+    _plane_grid,
+    _row_blocks,
     as_type_c,
-    closed_planes,
     intensity_at,
+    intensity_grid,
     interp_axis,
     luminous_flux,
     mean_over_c,
     resampling_error,
 )
-from .profile import FloatArray, PhotometricProfile
+from .profile import FloatArray, PhotometricProfile, readonly
 
 __all__ = ["DEFAULT_TOLERANCE", "DTYPES", "LAYOUTS", "BakeChoice", "BakeResult", "bake_profile",
            "choose_bake", "light_angles", "sample_texture", "texel_lookup"]
@@ -92,6 +106,11 @@ class BakeChoice:
     """RMS reconstruction error over lit directions, fraction of the peak candela."""
     max_error: float
     """Largest absolute reconstruction error on the dense set, fraction of the peak candela."""
+    unreachable: str | None = None
+    """None when `error` is within the tolerance asked for; otherwise one sentence for a
+    report: the tolerance (fraction of the peak candela), that no texture the bake makes meets
+    it (or none of the forced size or depth), and the error this one, the most accurate,
+    reaches instead."""
 
     @property
     def bytes(self) -> int:
@@ -126,6 +145,11 @@ class BakeResult:
     resampling_error: float | None = None
     """Types A and B: RMS cost of the conversion to type C before baking, fraction of the peak
     candela (see :func:`usdies.photometry.resampling_error`); None for type C."""
+    unreachable: str | None = None
+    """None when the tolerance was met; otherwise the diagnostic to report, once per bake: the
+    tolerance asked for cannot be reached (by any texture the bake makes, or at the forced size
+    or depth) and the error of the texture written, the most accurate one, instead (also in
+    the image's ``usdies:unreachable`` metadata)."""
 
     @property
     def met_tolerance(self) -> bool:
@@ -139,6 +163,12 @@ def _centres(n: int, span: float) -> FloatArray:
     return out
 
 
+@functools.lru_cache(maxsize=64)
+def _gamma_centres(n: int) -> FloatArray:
+    """:func:`_centres` of a 1D texture (0..180 degrees), computed once per size (read-only)."""
+    return readonly(_centres(n, 180.0))
+
+
 _GOLDEN = 0.3819660112501051   # 2 - golden ratio: test points never on a power-of-2 texel grid
 
 
@@ -150,12 +180,32 @@ def _offset_rows(n: int) -> FloatArray:
     return out
 
 
+@functools.lru_cache(maxsize=1)
+def _test_rows() -> tuple[FloatArray, FloatArray]:
+    """The 1D error's test directions (degrees) and their sin(gamma) weights, the same for
+    every profile: computed once (read-only)."""
+    g = _offset_rows(_M)
+    return readonly(g), readonly(np.sin(np.radians(g)))
+
+
+@functools.lru_cache(maxsize=1)
+def _test_directions() -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The 2D error's test directions, (gamma, C) in degrees and sin(gamma): one jittered
+    point in each cell of a (gamma, C) grid from a fixed seed, the same for every profile."""
+    ng, nc = _DENSE_2D
+    rng = np.random.default_rng(20261213)
+    j, i = np.meshgrid(np.arange(ng), np.arange(nc), indexing="ij")
+    g = ((j + rng.random(j.shape)) * (180.0 / ng)).reshape(-1)
+    c = ((i + rng.random(i.shape)) * (360.0 / nc)).reshape(-1)
+    return readonly(g), readonly(c), readonly(np.sin(np.radians(g)))
+
+
 def _quantise(x: FloatArray, dtype: str) -> FloatArray:
     """Values as the texture stores them and a shader reads them back (0..1 for integers)."""
     if dtype == "uint8":
-        return np.round(np.clip(x, 0, 1) * 255.0) / 255.0
+        return np.round(np.minimum(np.maximum(x, 0.0), 1.0) * 255.0) / 255.0
     if dtype == "uint16":
-        return np.round(np.clip(x, 0, 1) * 65535.0) / 65535.0
+        return np.round(np.minimum(np.maximum(x, 0.0), 1.0) * 65535.0) / 65535.0
     if dtype == "half":
         return x.astype(np.float16).astype(np.float64)
     return x.astype(np.float32).astype(np.float64)
@@ -200,8 +250,7 @@ def sample_texture(texels: FloatArray, gamma: FloatArray,
     """Texture values at vertical angles `gamma` (and horizontal angles `c` for 2D), degrees,
     as a shader samples the baked texture: a 1D texture is (N,), a 2D one (H, W)."""
     if texels.ndim == 1:
-        n = texels.size
-        out: FloatArray = np.interp(gamma, _centres(n, 180.0), texels)
+        out: FloatArray = np.interp(gamma, _gamma_centres(texels.size), texels)
         return out
     if c is None:
         raise ValueError("a 2D texture needs horizontal angles")
@@ -209,74 +258,196 @@ def sample_texture(texels: FloatArray, gamma: FloatArray,
     return _gather(texels.reshape(-1), texel_lookup(gamma, c, h, w))
 
 
-class _Evaluator1D:
-    """Error of 1D textures against the full profile, O(M) per candidate after a setup."""
-
-    def __init__(self, profile: PhotometricProfile) -> None:
-        v = profile.vertical_angles
-        self.nodes = v
-        self.curve = mean_over_c(profile)                           # at the nodes, cd
-        self.peak = profile.max_candela
-        self.curve_max = float(self.curve.max())
-        g = _offset_rows(_M)
-        self.g = g
-        # true rows on the stored planes, weighted by each plane's share of the circle
-        _, table, wc = _plane_weights(profile)
-        gi, gt, inside = interp_axis(g, v)
-        if v.size == 1:
-            rows = np.repeat(table[:, :1], g.size, axis=1)
-        else:
-            rows = table[:, gi] * (1.0 - gt) + table[:, gi + 1] * gt
-        rows = np.where(inside[None, :], rows, 0.0)
-        self.w_total = float(wc.sum())
-        self.s1 = wc @ rows                       # sum_p w_p T_pg
-        self.s2 = wc @ (rows * rows)              # sum_p w_p T_pg^2
-        self.row_max = rows.max(axis=0)
-        self.row_min = rows.min(axis=0)
-        self.sin = np.sin(np.radians(g))
-
-    def texels(self, n: int) -> FloatArray:
-        centres = _centres(n, 180.0)
-        return self._curve_at(centres) / self.curve_max
-
-    def _curve_at(self, g: FloatArray) -> FloatArray:
-        v = self.nodes
-        if v.size == 1:
-            return np.where(np.isclose(g, v[0]), self.curve[0], 0.0)
-        out = np.interp(g, v, self.curve)
-        return np.where((g >= v[0]) & (g <= v[-1]), out, 0.0)
-
-    def error(self, stored: FloatArray | None = None) -> tuple[float, float]:
-        """(RMS, max) error of a texture's reconstruction (None: the ideal C-mean curve)."""
-        if stored is None:
-            r = self._curve_at(self.g)
-        else:
-            r = sample_texture(stored, self.g) * self.curve_max
-        lit = (self.row_max > _LIT * self.peak) | (r > _LIT * self.peak)
-        w = self.sin * lit
-        sq = self.w_total * r * r - 2.0 * r * self.s1 + self.s2
-        denom = float(w.sum()) * self.w_total
-        rms = math.sqrt(max(float(w @ sq), 0.0) / denom) / self.peak if denom > 0 else 0.0
-        dev = np.maximum(np.abs(r - self.row_max), np.abs(r - self.row_min))
-        mx = float(np.max(dev * lit)) / self.peak
-        return rms, mx
+# -- the 1D error -----------------------------------------------------------------------------
+_DENSE_1D = 1 << 20
+"""Planes x test directions up to which the 1D error's view of the profile is computed from
+every plane at every test direction at once (every corpus profile: at most 725 planes); larger
+tables take the blocked path of :func:`_plane_stats`, whose cost grows with the table only."""
+_ENVELOPE_POINTS = 32
+"""Test directions in one cell of the vertical grid above which the largest and smallest
+plane there are found by :func:`_upper_envelope` rather than by evaluating every plane."""
 
 
-def _plane_weights(profile: PhotometricProfile) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Stored planes, their rows, and each plane's share of the full circle (trapezoid in C,
-    times the symmetry's multiplicity), for errors weighted by solid angle."""
+def _upper_envelope(a: FloatArray, b: FloatArray, t: FloatArray) -> FloatArray:
+    """max over k of a[k] (1 - t) + b[k] t at each of the increasing fractions `t`, evaluated
+    as that expression (the numbers every-plane evaluation gives), in O((K + len(t)) log len(t))
+    instead of O(K len(t)): with the lines sorted by slope (in any order among equal slopes),
+    the first line reaching the maximum moves only forward as t grows, so the maximum at the
+    middle fraction of a run splits the lines for the two halves (divide and conquer, every run
+    of a level at once)."""
+    k = a.size
+    order = np.argsort(b - a)                          # by slope
+    out = np.empty(t.size)
+    qlo, qhi = np.array([0]), np.array([t.size - 1])
+    llo, lhi = np.array([0]), np.array([k - 1])
+    while qlo.size:
+        mid = (qlo + qhi) // 2
+        n = lhi - llo + 1
+        ends = np.cumsum(n)
+        starts = ends - n
+        seg = np.repeat(np.arange(mid.size), n)
+        rank = np.arange(int(ends[-1])) - starts[seg] + llo[seg]
+        line = order[rank]
+        tt = t[mid][seg]
+        val = a[line] * (1.0 - tt) + b[line] * tt
+        top = np.maximum.reduceat(val, starts)
+        out[mid] = top
+        first = np.minimum.reduceat(np.where(val == top[seg], rank, k), starts)
+        left, right = mid > qlo, mid < qhi
+        qlo, qhi, llo, lhi = (np.concatenate([qlo[left], mid[right] + 1]),
+                              np.concatenate([mid[left] - 1, qhi[right]]),
+                              np.concatenate([llo[left], first[right]]),
+                              np.concatenate([first[left], lhi[right]]))
+    return out
+
+
+def _plane_weights(profile: PhotometricProfile) -> tuple[FloatArray, bool]:
+    """Each stored plane's share of the full circle (trapezoid in C, times the symmetry's
+    multiplicity), for errors weighted by solid angle, and whether the last share is that of
+    the closing 360 plane (the first plane again: its row is not copied)."""
     from .profile import Symmetry
 
     sym = profile.symmetry
     if sym is Symmetry.ROTATIONAL:
-        return profile.horizontal_angles, profile.candela, np.array([1.0])
-    h, table = closed_planes(profile) if sym is Symmetry.NONE else (profile.horizontal_angles,
-                                                              profile.candela)
+        return np.array([1.0]), False
+    h, wrap = _plane_grid(profile) if sym is Symmetry.NONE else (profile.horizontal_angles,
+                                                                 False)
     d = np.diff(h)
     w = np.zeros(h.size)
     w[:-1] += d / 2
     w[1:] += d / 2
-    return h, table, w / w.sum()
+    return w / w.sum(), wrap
+
+
+def _plane_stats(profile: PhotometricProfile, g: FloatArray) -> tuple[float, FloatArray,
+                                                                        FloatArray, FloatArray,
+                                                                        FloatArray]:
+    """What the 1D error needs of the profile at the test directions `g`: (sum of the plane
+    weights W, sum_p w_p T_p(g), sum_p w_p T_p(g)^2, max_p T_p(g), min_p T_p(g)) with T_p the
+    plane p interpolated in gamma (zero outside the vertical range).
+
+    Up to :data:`_DENSE_1D` planes x directions every plane is evaluated at every direction.
+    Beyond, in time and memory that grow with the table: the two sums from per-angle sums of
+    the table (the interpolant is linear in each cell), the largest and smallest plane by
+    evaluating every plane in blocks where few directions share a cell and by
+    :func:`_upper_envelope` where many do (few vertical angles, many planes)."""
+    v = profile.vertical_angles
+    wc, wrap = _plane_weights(profile)
+    w_total = float(wc.sum())
+    gi, gt, inside = interp_axis(g, v)
+    table = profile.candela
+    planes = table.shape[0] + wrap
+    if planes * g.size <= _DENSE_1D:
+        if v.size == 1:
+            rows = np.repeat(table[:, :1], g.size, axis=1)
+        else:
+            rows = table[:, gi] * (1.0 - gt) + table[:, gi + 1] * gt
+        if wrap:                                     # the closing plane: the first one again
+            rows = np.vstack([rows, rows[:1]])
+        rows = np.where(inside[None, :], rows, 0.0)
+        return w_total, wc @ rows, wc @ (rows * rows), rows.max(axis=0), rows.min(axis=0)
+    w = wc[:table.shape[0]].copy()
+    if wrap:
+        w[0] += wc[-1]                               # the closing plane is the first one
+    nv = v.size
+    node1, node2 = np.zeros(nv), np.zeros(nv)        # sum_p w_p T[p, k], sum_p w_p T[p, k]^2
+    cross = np.zeros(max(nv - 1, 0))                 # sum_p w_p T[p, k] T[p, k + 1]
+    for i, j in _row_blocks(table.shape[0], nv):
+        blk, wb = table[i:j], w[i:j]
+        node1 += wb @ blk
+        node2 += wb @ (blk * blk)
+        if nv > 1:
+            cross += wb @ (blk[:, :-1] * blk[:, 1:])
+    hi, lo = np.zeros(g.size), np.zeros(g.size)
+    pts = np.flatnonzero(inside)
+    if nv == 1:
+        s1 = np.where(inside, node1[0], 0.0)
+        s2 = np.where(inside, node2[0], 0.0)
+        if pts.size:
+            hi[pts], lo[pts] = table[:, 0].max(), table[:, 0].min()
+        return w_total, s1, s2, hi, lo
+    k, t = gi, gt
+    u = 1.0 - t
+    s1 = np.where(inside, node1[k] * u + node1[k + 1] * t, 0.0)
+    s2 = np.where(inside, node2[k] * u * u + 2.0 * cross[k] * u * t + node2[k + 1] * t * t,
+                  0.0)
+    cells, counts = np.unique(gi[pts], return_counts=True)
+    crowded = cells[counts > _ENVELOPE_POINTS]
+    few = pts[~np.isin(gi[pts], crowded)]
+    if few.size:
+        kf, tf = gi[few], gt[few]
+        uf = 1.0 - tf
+        top, bottom = np.full(few.size, -np.inf), np.full(few.size, np.inf)
+        for i, j in _row_blocks(table.shape[0], few.size):
+            vals = table[i:j, kf] * uf + table[i:j, kf + 1] * tf
+            np.maximum(top, vals.max(axis=0), out=top)
+            np.minimum(bottom, vals.min(axis=0), out=bottom)
+        hi[few], lo[few] = top, bottom
+    for cell in crowded:
+        at = pts[gi[pts] == cell]
+        a, b = table[:, cell], table[:, cell + 1]
+        low, high = np.minimum(a, b), np.maximum(a, b)
+        # a plane below the largest of the planes' minima in the cell is below that plane all
+        # across it: never the largest (and likewise for the smallest); only the rest count
+        up = high >= low.max()
+        down = low <= high.min()
+        hi[at] = _upper_envelope(a[up], b[up], gt[at])
+        lo[at] = -_upper_envelope(-a[down], -b[down], gt[at])
+    return w_total, s1, s2, hi, lo
+
+
+class _Evaluator1D:
+    """Error of 1D textures against the full profile, O(M) per candidate after a setup that is
+    shared by every size and depth: the test directions, the profile's planes there and which
+    of them are lit are computed once per profile (the directions once per process)."""
+
+    def __init__(self, profile: PhotometricProfile, peak: float | None = None,
+                 curve: FloatArray | None = None) -> None:
+        self.nodes = profile.vertical_angles
+        self.curve = mean_over_c(profile) if curve is None else curve   # at the nodes, cd
+        self.peak = profile.max_candela if peak is None else peak
+        self.curve_max = float(self.curve.max())
+        self.g, self.sin = _test_rows()
+        self.w_total, self.s1, self.s2, self.row_max, self.row_min = _plane_stats(profile,
+                                                                                 self.g)
+        self.threshold = _LIT * self.peak
+        self.lit = self.row_max > self.threshold     # lit by the profile, whatever the texture
+
+    def texels(self, n: int) -> FloatArray:
+        return self._curve_at(_gamma_centres(n)) / self.curve_max
+
+    def _curve_at(self, g: FloatArray) -> FloatArray:
+        """The C-mean curve at increasing angles `g`, zero outside the vertical range."""
+        v = self.nodes
+        if v.size == 1:
+            return np.where(np.isclose(g, v[0]), self.curve[0], 0.0)
+        out: FloatArray = np.interp(g, v, self.curve)
+        if g[0] >= v[0] and g[-1] <= v[-1]:
+            return out                                # every angle inside: nothing to zero
+        return np.where((g >= v[0]) & (g <= v[-1]), out, 0.0)
+
+    def _reconstruction(self, stored: FloatArray | None) -> FloatArray:
+        if stored is None:
+            return self._curve_at(self.g)
+        out: FloatArray = np.interp(self.g, _gamma_centres(stored.size), stored) * self.curve_max
+        return out
+
+    def error(self, stored: FloatArray | None = None) -> float:
+        """RMS error of a texture's reconstruction (None: the ideal C-mean curve), fraction of
+        the peak candela: what the search compares with the tolerance."""
+        r = self._reconstruction(stored)
+        w = self.sin * (self.lit | (r > self.threshold))
+        sq = self.w_total * r * r - 2.0 * r * self.s1 + self.s2
+        denom = float(w.sum()) * self.w_total
+        return math.sqrt(max(float(w @ sq), 0.0) / denom) / self.peak if denom > 0 else 0.0
+
+    def max_error(self, stored: FloatArray | None = None) -> float:
+        """Largest absolute error over the lit test directions, fraction of the peak candela
+        (measured for the texture chosen only)."""
+        r = self._reconstruction(stored)
+        lit = self.lit | (r > self.threshold)
+        dev = np.maximum(r - self.row_min, self.row_max - r)   # max(|r - max_p|, |r - min_p|)
+        return float((dev * lit).max()) / self.peak
 
 
 class _Evaluator2D:
@@ -284,50 +455,59 @@ class _Evaluator2D:
     one jittered point in each cell of a (gamma, C) grid, weighted by sin(gamma), from a fixed
     seed (the same profile always gets the same figures)."""
 
-    def __init__(self, profile: PhotometricProfile) -> None:
-        ng, nc = _DENSE_2D
-        rng = np.random.default_rng(20261213)
-        j, i = np.meshgrid(np.arange(ng), np.arange(nc), indexing="ij")
-        self.g = ((j + rng.random(j.shape)) * (180.0 / ng)).reshape(-1)
-        self.c = ((i + rng.random(i.shape)) * (360.0 / nc)).reshape(-1)
+    def __init__(self, profile: PhotometricProfile, peak: float | None = None) -> None:
+        self.g, self.c, self.sin = _test_directions()
         self.truth = intensity_at(profile, self.c, self.g)
-        self.peak = profile.max_candela
-        self.sin = np.sin(np.radians(self.g))
+        self.peak = profile.max_candela if peak is None else peak
         self.profile = profile
         self._lookups: dict[tuple[int, int], tuple[Any, ...]] = {}
 
     def texels(self, shape: int | tuple[int, int]) -> FloatArray:
         h, w = (shape, 2 * shape) if isinstance(shape, int) else shape
-        g = _centres(h, 180.0)
-        c = _centres(w, 360.0)
-        return intensity_at(self.profile, c[None, :], g[:, None]) / self.peak
+        out = intensity_grid(self.profile, _centres(w, 360.0), _centres(h, 180.0))
+        out /= self.peak
+        return out
 
-    def error(self, stored: FloatArray) -> tuple[float, float]:
+    def _compared(self, stored: FloatArray) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
         h, w = stored.shape
         if (h, w) not in self._lookups:  # the same test directions for every candidate
             self._lookups[(h, w)] = texel_lookup(self.g, self.c, h, w)
         r = _gather(stored.reshape(-1), self._lookups[(h, w)]) * self.peak
         lit = (self.truth > _LIT * self.peak) | (r > _LIT * self.peak)
+        return r - self.truth, lit
+
+    def error(self, stored: FloatArray) -> float:
+        """RMS error over the lit test directions, fraction of the peak candela."""
+        diff, lit = self._compared(stored)
         wgt = self.sin * lit
         denom = float(wgt.sum())
-        diff = r - self.truth
-        rms = math.sqrt(float(wgt @ (diff * diff)) / denom) / self.peak if denom else 0.0
-        mx = float(np.max(np.abs(diff) * lit)) / self.peak
-        return rms, mx
+        return math.sqrt(float(wgt @ (diff * diff)) / denom) / self.peak if denom else 0.0
+
+    def max_error(self, stored: FloatArray) -> float:
+        """Largest absolute error over the lit test directions, fraction of the peak."""
+        diff, lit = self._compared(stored)
+        return float(np.max(np.abs(diff) * lit)) / self.peak
 
 
-def _check(profile: PhotometricProfile, converted: PhotometricProfile | None = None) -> None:
+def _check(profile: PhotometricProfile, converted: PhotometricProfile | None = None,
+           peak: float | None = None) -> float:
+    """The peak candela of `converted` (or `profile`), after checking that there is light."""
     name = profile.source_path or "<profile>"
-    if profile.max_candela <= 0:
-        raise UsdiesError(f"{name}: every candela value is 0; "
-                          "there is no light to bake (check the file and its multipliers)")
-    if converted is not None and converted.max_candela <= 0:
+    if converted is None:
+        top = profile.max_candela if peak is None else peak
+        if top <= 0:
+            raise UsdiesError(f"{name}: every candela value is 0; "
+                              "there is no light to bake (check the file and its multipliers)")
+        return top
+    top = converted.max_candela
+    if top <= 0:
         # e.g. a single vertical or horizontal angle: light on a line of the sphere, which
         # measures no solid angle (the flux is 0) and which no texel sample can see
         raise UsdiesError(
             f"{name}: the type {profile.photometric_type.name} data light no solid angle that "
             "the type C grid they are resampled to can see (a single vertical or horizontal "
             "angle, or lit cells narrower than its step); there is no light to bake")
+    return top
 
 
 def choose_bake(profile: PhotometricProfile, *, layout: str = "auto",
@@ -338,84 +518,171 @@ def choose_bake(profile: PhotometricProfile, *, layout: str = "auto",
 
     Candidates are tried in order of their byte size (ties: fewer texels first); the first whose
     reconstruction error is within `tolerance` wins. When none is, the most accurate one is
-    returned (its error says by how much the tolerance was missed).
+    returned, with `unreachable` saying so (its error says by how much the tolerance was
+    missed); a 2D tolerance that even the largest textures miss is not searched for among the
+    others (see :func:`bake_profile`).
     """
-    return _choose(_converted(profile), layout=layout, tolerance=tolerance, size=size,
-                   dtype=dtype, dtypes=dtypes)
+    converted, peak = _converted(profile)
+    return _choose(converted, layout=layout, tolerance=tolerance, size=size, dtype=dtype,
+                   dtypes=dtypes, peak=peak)
 
 
-def _converted(profile: PhotometricProfile) -> PhotometricProfile:
+def _converted(profile: PhotometricProfile) -> tuple[PhotometricProfile, float]:
     """The type C profile to bake (`profile` itself, or its type A/B data resampled), checked
-    to hold light."""
-    _check(profile)
+    to hold light, and its peak candela."""
+    peak = _check(profile)
     converted = as_type_c(profile)
     if converted is not profile:
-        _check(profile, converted)
-    return converted
+        peak = _check(profile, converted)
+    return converted, peak
+
+
+_LARGEST_2D = ((4096, 512), (512, 4096), (2048, 2048))
+"""The 2D textures with the most rows, the most columns and the most texels: when none of them
+meets a tolerance unquantised, no 2D texture does (the most accurate tall or wide texture is
+one of them, to within rounding, on every corpus profile)."""
+_REACH_SLACK = 1e-9
+"""Relative margin over the best error the largest textures reach within which a smaller
+texture counts as reaching it too (the same error to within rounding)."""
 
 
 def _choose(profile: PhotometricProfile, *, layout: str, tolerance: float, size: int | None,
-            dtype: str | None, dtypes: tuple[str, ...]) -> tuple[BakeChoice, FloatArray]:
-    """choose_bake for a type C profile that holds light."""
+            dtype: str | None, dtypes: tuple[str, ...], peak: float | None = None,
+            curve: FloatArray | None = None) -> tuple[BakeChoice, FloatArray]:
+    """choose_bake for a type C profile that holds light (`peak`: its peak candela and `curve`
+    its :func:`mean_over_c`, when the caller has them)."""
     if layout not in LAYOUTS:
         raise ValueError(f"layout must be one of {', '.join(LAYOUTS)}, not {layout!r}")
     if dtype is not None and dtype not in DTYPES:
         raise ValueError(f"dtype must be one of {', '.join(DTYPES)}, not {dtype!r}")
     allowed = (dtype,) if dtype is not None else dtypes
+    forced = size is not None or dtype is not None
     if layout in ("auto", "1d"):
-        ev1 = _Evaluator1D(profile)
-        floor = ev1.error(None)[0]
+        ev1 = _Evaluator1D(profile, peak, curve)
+        floor = ev1.error(None)
         if layout == "1d" or floor <= tolerance:
             sizes = (size,) if size is not None else _SIZES_1D
-            best = _search(ev1.texels, ev1.error, sizes, allowed, tolerance, "1d")
+            best = _search(_Sizes(ev1, tolerance), sizes, allowed, "1d")
             if layout == "1d" or best[0].error <= tolerance:
-                return best
-    ev2 = _Evaluator2D(profile)
+                return _noted(best, tolerance, forced, layout)
+    ev2 = _Evaluator2D(profile, peak)
     heights = (size,) if size is not None else _HEIGHTS_2D
-    best = _search(ev2.texels, ev2.error, heights, allowed, tolerance, "2d")
+    best = _search(_Sizes(ev2, tolerance), heights, allowed, "2d")
     if best[0].error <= tolerance or size is not None:
-        return best
-    tall = _search(ev2.texels, ev2.error, _TALL_2D, allowed, tolerance, "2d")
-    return tall if tall[0].error < best[0].error else best
+        return _noted(best, tolerance, forced, layout)
+    # no 2:1 texture meets the tolerance: tall and wide ones. When even the largest of them
+    # miss it unquantised, no texture meets it and the others are not searched: the tolerance
+    # is clamped to the best error they reach (what the bake can reach), and only the
+    # textures with the same rows and fewer columns, or the same columns and fewer rows, are
+    # tried for the fewest bytes reaching it (a profile that does not vary across C needs
+    # few columns, one without edges across gamma few rows)
+    tall_sizes = _Sizes(ev2, tolerance)
+    most = tall_sizes.most_accurate(_LARGEST_2D)
+    tall_2d: tuple[tuple[int, int], ...] = _TALL_2D
+    depths = allowed
+    if tall_sizes.error(most) > tolerance:
+        tall_sizes.tolerance = tall_sizes.error(most) * (1.0 + _REACH_SLACK)
+        rows, cols = most
+        tall_2d = tuple(n for n in _TALL_2D if n == most or (n[0] == rows and n[1] < cols)
+                        or (n[1] == cols and n[0] < rows))
+        depths = (max(allowed, key=_PRECISION.index),)   # quantising cannot reach it either
+    tall = _search(tall_sizes, tall_2d, depths, "2d")
+    return _noted(tall if tall[0].error < best[0].error else best, tolerance, forced,
+                   layout)
+
+
+def _noted(found: tuple[BakeChoice, FloatArray], tolerance: float, forced: bool,
+           layout: str) -> tuple[BakeChoice, FloatArray]:
+    """The choice with its `unreachable` diagnostic when it misses the tolerance."""
+    c, texels = found
+    if c.error <= tolerance:
+        return found
+    kind = "" if layout == "auto" else f"{layout.upper()} "
+    what = "at the forced size or depth" if forced else f"by any {kind}texture the bake makes"
+    note = (f"the bake tolerance {tolerance:g} cannot be met {what}: the best it reaches is "
+            f"an RMS error of {c.error:.3g} of the peak candela, with the {c.width} x "
+            f"{c.height} {c.dtype} {c.layout.upper()} texture baked")
+    return dataclasses.replace(c, unreachable=note), texels
 
 
 _PRECISION = ("uint8", "half", "uint16", "float")   # least to most precise on 0..1
 
 
-def _search(make: Callable[[Any], FloatArray],
-            measure: Callable[[FloatArray], tuple[float, float]], sizes: tuple[Any, ...],
-            dtypes: tuple[str, ...], tolerance: float,
-            layout: str) -> tuple[BakeChoice, FloatArray]:
-    """The candidate with the fewest bytes within `tolerance`; sizes are evaluated lazily."""
-    texels: dict[Any, FloatArray] = {}
-    exact: dict[Any, tuple[float, float]] = {}
+class _Sizes:
+    """The unquantised error of each size of one layout, measured once; texels kept only for
+    the sizes within the tolerance (the ones a bit depth may still be tried at)."""
 
-    def unquantised(n: Any) -> tuple[float, float]:
-        if n not in exact:
-            texels[n] = make(n)
-            exact[n] = measure(texels[n])
-        return exact[n]
+    def __init__(self, evaluator: _Evaluator1D | _Evaluator2D, tolerance: float) -> None:
+        self.evaluator, self.tolerance = evaluator, tolerance
+        self.errors: dict[Any, float] = {}
+        self.kept: dict[Any, FloatArray] = {}
 
-    def choice(n: Any, d: str) -> tuple[BakeChoice, FloatArray]:
-        unquantised(n)
-        t = texels[n]
-        rms, mx = exact[n] if d == "float" else measure(_quantise(t, d))
-        h, w = (1, t.size) if t.ndim == 1 else t.shape
-        return BakeChoice(layout, w, h, d, rms, mx), t
+    def error(self, n: Any) -> float:
+        if n not in self.errors:
+            t = self.evaluator.texels(n)
+            self.errors[n] = self.evaluator.error(t)
+            if self.errors[n] <= self.tolerance:
+                self.kept[n] = t
+        return self.errors[n]
 
+    def texels(self, n: Any) -> FloatArray:
+        t = self.kept.get(n)
+        return self.evaluator.texels(n) if t is None else t
+
+    def most_accurate(self, sizes: tuple[Any, ...]) -> Any:
+        """The size of `sizes` with the smallest error (the first of equals), its texels kept
+        (only those of the best so far are held meanwhile)."""
+        best, best_texels = None, None
+        for n in sizes:
+            t = self.kept.get(n) if n in self.errors else None
+            if n not in self.errors or t is None:
+                t = self.evaluator.texels(n)
+                self.errors[n] = self.evaluator.error(t)
+            if best is None or self.errors[n] < self.errors[best]:
+                best, best_texels = n, t
+        assert best is not None and best_texels is not None
+        self.kept[best] = best_texels
+        return best
+
+
+@functools.lru_cache(maxsize=32)
+def _candidates(sizes: tuple[Any, ...], dtypes: tuple[str, ...],
+                layout: str) -> tuple[tuple[Any, str], ...]:
+    """Every (size, depth) in order of bytes (ties: fewer texels first)."""
     texel_count = {n: n if layout == "1d" else (2 * n * n if isinstance(n, int) else n[0] * n[1])
                    for n in sizes}
-    candidates = sorted(((n, d) for n in sizes for d in dtypes),
-                        key=lambda nd: (texel_count[nd[0]] * _BYTES[nd[1]], texel_count[nd[0]]))
-    for n, d in candidates:
-        if unquantised(n)[0] > tolerance:
+    return tuple(sorted(((n, d) for n in sizes for d in dtypes),
+                        key=lambda nd: (texel_count[nd[0]] * _BYTES[nd[1]],
+                                        texel_count[nd[0]])))
+
+
+def _search(sizes_of: _Sizes, sizes: tuple[Any, ...], dtypes: tuple[str, ...],
+            layout: str) -> tuple[BakeChoice, FloatArray]:
+    """The candidate with the fewest bytes within the tolerance; sizes are evaluated lazily.
+    When none is within it, the most accurate size at the most precise depth."""
+    tolerance = sizes_of.tolerance
+    ev = sizes_of.evaluator
+
+    def choice(n: Any, d: str, rms: float, t: FloatArray,
+               stored: FloatArray) -> tuple[BakeChoice, FloatArray]:
+        h, w = (1, t.size) if t.ndim == 1 else t.shape
+        return BakeChoice(layout, w, h, d, rms, ev.max_error(stored)), t
+
+    for n, d in _candidates(sizes, dtypes, layout):
+        exact = sizes_of.error(n)
+        if exact > tolerance:
             continue  # quantising cannot rescue a size that misses the tolerance unquantised
-        c = choice(n, d)
-        if c[0].error <= tolerance:
-            return c
+        t = sizes_of.texels(n)
+        stored = t if d == "float" else _quantise(t, d)
+        rms = exact if d == "float" else ev.error(stored)
+        if rms <= tolerance:
+            return choice(n, d, rms, t, stored)
     # nothing meets the tolerance: the most accurate size, at the most precise depth
-    best = min(sizes, key=lambda k: unquantised(k)[0])
-    return choice(best, max(dtypes, key=_PRECISION.index))
+    best = min(sizes, key=sizes_of.error)
+    d = max(dtypes, key=_PRECISION.index)
+    t = sizes_of.texels(best)
+    stored = t if d == "float" else _quantise(t, d)
+    return choice(best, d, sizes_of.error(best) if d == "float" else ev.error(stored), t, stored)
 
 
 _SUFFIX = {"uint8": ".png", "uint16": ".png", "half": ".exr", "float": ".exr"}
@@ -436,24 +703,56 @@ def bake_profile(profile: PhotometricProfile, path: str | os.PathLike[str], *,
         dtype: force ``uint8``, ``uint16``, ``half`` or ``float``.
 
     The same inputs give the same bytes; the file is written atomically.
+
+    Cost: time and memory grow with the candela table (its integrals and the 1D error's view
+    of its planes are computed in blocks), plus the textures tried, whose sizes are bounded. A
+    tolerance that no texture meets (one that even the largest 2D textures miss unquantised,
+    say 1e-12) is not searched for at every size: the most accurate texture tried is baked and
+    `BakeResult.unreachable` says so.
     """
+    job = _prepare(profile, path, layout=layout, tolerance=tolerance, size=size, dtype=dtype)
+    _write_image(job.result.path, job.texels, job.result.dtype, job.meta)
+    return job.result
+
+
+@dataclass(frozen=True)
+class _Job:
+    """A bake ready to be written: what :func:`bake_profile` returns, the texels (0..1 before
+    quantising) and the metadata the image carries."""
+
+    result: BakeResult
+    """The result, its path the image to write."""
+    texels: FloatArray
+    """Texel values, 0..1 (the writer quantises them to the result's bit depth)."""
+    meta: dict[str, str]
+    """The ``usdies:*`` metadata, in the order the image carries it."""
+
+
+def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layout: str,
+             tolerance: float, size: int | None, dtype: str | None) -> _Job:
+    """Everything :func:`bake_profile` does but the write (the benchmarks write the same image
+    with OpenImageIO alone beside it)."""
     target = os.fspath(path)
     suffix = os.path.splitext(target)[1].lower()
     allowed = {".png": ("uint8", "uint16"), ".exr": ("half", "float")}.get(suffix, DTYPES)
     if dtype is not None and dtype not in allowed:
         raise UsdiesError(f"{target}: a {suffix} file cannot hold {dtype} texels")
-    converted = _converted(profile)  # resampled once (types A/B), used for all that follows
+    # resampled once (types A/B), its peak and (type C) its C integral computed once, for the
+    # choice, the flux and the metadata alike
+    converted, peak = _converted(profile)
+    c_int = _c_integral(profile) if converted is profile else None
+    curve = None if c_int is None else c_int / (2.0 * math.pi)      # mean_over_c
     choice, texels = _choose(converted, layout=layout, tolerance=tolerance, size=size,
-                             dtype=dtype, dtypes=allowed)
+                             dtype=dtype, dtypes=allowed, peak=peak, curve=curve)
     if suffix not in (".png", ".exr", ".tx"):
         target += _SUFFIX[choice.dtype]
-    flux = luminous_flux(profile).value
+    flux = (luminous_flux(profile) if c_int is None else _exact(profile, 0.0, c_int)).value
     resampled = None
     if converted is not profile:
         resampled = resampling_error(profile, converted).rms
-    max_int = converted.max_candela
+    max_int = peak
     if choice.layout == "1d":
-        max_int = float(mean_over_c(converted).max())
+        max_int = float((mean_over_c(converted) if curve is None else curve).max())
     meta = {
         "usdies:version": __version__,
         "usdies:layout": choice.layout,
@@ -468,20 +767,33 @@ def bake_profile(profile: PhotometricProfile, path: str | os.PathLike[str], *,
                               choice.layout == "1d" else
                               "2d: column i at C=(i+0.5)*360/W, row j at gamma=(j+0.5)*180/H"),
     }
-    _write_image(target, texels, choice.dtype, meta)
-    return BakeResult(target, choice.layout, choice.width, choice.height, choice.dtype, max_int,
-                      choice.error, choice.max_error, tolerance, flux, resampled)
+    if choice.unreachable is not None:
+        meta["usdies:unreachable"] = choice.unreachable
+    return _Job(BakeResult(target, choice.layout, choice.width, choice.height, choice.dtype,
+                           max_int, choice.error, choice.max_error, tolerance, flux, resampled,
+                           choice.unreachable), texels, meta)
 
 
-def _write_image(path: str, texels: FloatArray, dtype: str, meta: dict[str, str]) -> None:
-    pixels = np.ascontiguousarray(
+def _pixels(texels: FloatArray) -> FloatArray:
+    """Texels as the H x W x 1 float32 pixels handed to OpenImageIO."""
+    out: FloatArray = np.ascontiguousarray(
         (texels[None, :] if texels.ndim == 1 else texels)[:, :, None], dtype=np.float32)
-    attributes: dict[str, Any] = {
+    return out
+
+
+def _attributes(meta: dict[str, str]) -> dict[str, Any]:
+    """The image attributes of a bake: its metadata, also as one JSON ImageDescription."""
+    return {
         "ImageDescription": json.dumps(meta, sort_keys=True),
         "DateTime": _FIXED_DATETIME,      # pinned: the same inputs give the same bytes
         "oiio:ColorSpace": "Raw",         # data, not colour: no transfer function
         **meta,
     }
+
+
+def _write_image(path: str, texels: FloatArray, dtype: str, meta: dict[str, str]) -> None:
+    pixels = _pixels(texels)
+    attributes = _attributes(meta)
     if os.path.splitext(path)[1].lower() != ".tx":
         write_image(path, pixels, dtype, attributes)
         return
@@ -504,6 +816,7 @@ def _write_image(path: str, texels: FloatArray, dtype: str, meta: dict[str, str]
         if not oiio.ImageBufAlgo.make_texture(oiio.MakeTxTexture, buf, tmp, config):
             raise UsdiesError(f"{path}: cannot make a texture: {oiio.geterror()}")
         _fixed_dates(tmp)
+        check_complete(tmp, path)
         publish(tmp, path, sync=False)
 
 

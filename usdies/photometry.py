@@ -10,6 +10,10 @@ grid, after expanding the stored half or quadrant by the profile's symmetry. It 
 the measured vertical range and, for a PARTIAL horizontal range, outside the measured planes:
 never clamp-extended, never extrapolated.
 
+Cost: every function here takes time and memory proportional to the candela table (plus its
+own fixed number of sample directions): large tables are processed in blocks of rows
+(:data:`BLOCK_VALUES` values at a time), so no temporary is ever a multiple of the table.
+
 Needs numpy only (scipy for the Sobol method, imported when used).
 """
 
@@ -31,6 +35,7 @@ __all__ = [
     "beam_angles",
     "closed_planes",
     "intensity",
+    "intensity_grid",
     "interp_axis",
     "lamp_flux",
     "luminaire_flux",
@@ -44,6 +49,16 @@ __all__ = [
 ]
 
 FLUX_METHODS = ("exact", "monte-carlo", "stratified", "sobol")
+BLOCK_VALUES = 1 << 20
+"""Candela values (rows of the table) processed at once by the integrals and the bake on large
+tables: bounds their temporaries to a few times 8 MiB whatever the table's size. Smaller tables
+are processed whole, by the same arithmetic."""
+
+
+def _row_blocks(rows: int, row_len: int) -> list[tuple[int, int]]:
+    """[start, stop) ranges covering `rows` rows of `row_len` values, BLOCK_VALUES at a time."""
+    step = max(1, BLOCK_VALUES // max(1, row_len))
+    return [(i, min(rows, i + step)) for i in range(0, rows, step)]
 
 
 def tilt_factor(profile: PhotometricProfile, tilt: float = 0.0) -> float:
@@ -78,13 +93,29 @@ def _fold(c: FloatArray, profile: PhotometricProfile) -> FloatArray:
     return c
 
 
+def _closes(profile: PhotometricProfile) -> bool:
+    """True for a full 0-360 type C set stored without its closing 360 plane."""
+    h = profile.horizontal_angles
+    return bool(profile.symmetry is Symmetry.NONE and h[0] == 0.0 and h[-1] < 360.0)
+
+
 def closed_planes(profile: PhotometricProfile) -> tuple[FloatArray, FloatArray]:
-    """Horizontal angles and rows to interpolate in, closed at 360 for a full 0-360 set."""
+    """Horizontal angles and rows to interpolate in, closed at 360 for a full 0-360 set (a copy
+    of the table then: the functions here interpolate without it)."""
     h, table = profile.horizontal_angles, profile.candela
-    if profile.symmetry is Symmetry.NONE and h[0] == 0.0 and h[-1] < 360.0:
+    if _closes(profile):
         h = np.append(h, 360.0)
         table = np.vstack([table, table[:1]])
     return h, table
+
+
+def _plane_grid(profile: PhotometricProfile) -> tuple[FloatArray, bool]:
+    """The horizontal angles to interpolate in (closed at 360 when the set is) and whether the
+    last of them is the first plane again (no copy of the table)."""
+    h = profile.horizontal_angles
+    if _closes(profile):
+        return np.append(h, 360.0), True
+    return h, False
 
 
 def interp_axis(x: FloatArray, grid: FloatArray) -> tuple[npt.NDArray[np.intp], FloatArray,
@@ -93,16 +124,18 @@ def interp_axis(x: FloatArray, grid: FloatArray) -> tuple[npt.NDArray[np.intp], 
     inside = (x >= grid[0]) & (x <= grid[-1])
     if grid.size == 1:
         return np.zeros(x.shape, np.intp), np.zeros(x.shape), inside & (x == grid[0])
-    i = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, grid.size - 2)
+    # np.minimum/np.maximum: what np.clip computes, without its overhead on small arrays
+    i = np.minimum(np.maximum(np.searchsorted(grid, x, side="right") - 1, 0), grid.size - 2)
     t = (x - grid[i]) / (grid[i + 1] - grid[i])
-    return i, np.clip(t, 0.0, 1.0), inside
+    return i, np.minimum(np.maximum(t, 0.0), 1.0), inside
 
 
 def _bilinear(table: FloatArray, rows: FloatArray, cols: FloatArray, r: FloatArray,
-              c: FloatArray, *, rotational: bool = False) -> FloatArray:
+              c: FloatArray, *, rotational: bool = False, wrap: bool = False) -> FloatArray:
     """Bilinear interpolation of table[row, col] at (r, c); zero outside the grid.
 
-    With `rotational` the single row holds for every r (a rotationally symmetric profile).
+    With `rotational` the single row holds for every r (a rotationally symmetric profile); with
+    `wrap` the last of `rows` stands for table row 0 (a 0-360 set closed without a copy).
     """
     ci, ct, c_in = interp_axis(c, cols)
     if rows.size == 1:
@@ -111,6 +144,8 @@ def _bilinear(table: FloatArray, rows: FloatArray, cols: FloatArray, r: FloatArr
         return np.where(c_in if rotational else c_in & (r == rows[0]), out, 0.0)
     ri, rt, r_in = interp_axis(r, rows)
     r1 = np.minimum(ri + 1, rows.size - 1)
+    if wrap:
+        r1 = np.where(r1 == rows.size - 1, 0, r1)
     if cols.size == 1:
         out = table[ri, 0] * (1.0 - rt) + table[r1, 0] * rt
     else:
@@ -174,8 +209,9 @@ def intensity_at(profile: PhotometricProfile, c_deg: npt.ArrayLike, gamma_deg: n
             out = _bilinear(profile.candela, np.zeros(1), profile.vertical_angles,
                             np.zeros_like(g), g, rotational=True)
         else:
-            h, table = closed_planes(profile)
-            out = _bilinear(table, h, profile.vertical_angles, _fold(c, profile), g)
+            h, wrap = _plane_grid(profile)
+            out = _bilinear(profile.candela, h, profile.vertical_angles, _fold(c, profile), g,
+                            wrap=wrap)
     else:
         hh, vv = native_angles(profile, c_deg, gamma_deg)
         if profile.symmetry is Symmetry.LATERAL:
@@ -186,6 +222,56 @@ def intensity_at(profile: PhotometricProfile, c_deg: npt.ArrayLike, gamma_deg: n
                         hh, vv)
     f = tilt_factor(profile, tilt)
     return out * f if f != 1.0 else out
+
+
+def intensity_grid(profile: PhotometricProfile, c_deg: npt.ArrayLike, gamma_deg: npt.ArrayLike,
+                   tilt: float = 0.0) -> FloatArray:
+    """Intensity (cd) on the grid of every vertical angle `gamma_deg` by every horizontal angle
+    `c_deg` (degrees, 1-D): an array (gamma rows, C columns), the same numbers as
+    ``intensity_at(profile, c[None, :], gamma[:, None])``.
+
+    For type C each axis is located in the file's grid once (not once per grid point), the
+    planes are interpolated in gamma at every row once, and the grid is filled row block by row
+    block: time and memory grow with the grid and the planes it reads, not with the table.
+    """
+    c = np.asarray(c_deg, dtype=np.float64).reshape(-1)
+    g = np.asarray(gamma_deg, dtype=np.float64).reshape(-1)
+    out = np.empty((g.size, c.size))
+    if profile.photometric_type is not PhotometricType.C or c.size == 0 or g.size == 0:
+        for i, j in _row_blocks(g.size, c.size):
+            out[i:j] = intensity_at(profile, c[None, :], g[i:j, None], tilt)
+        return out
+    v, table = profile.vertical_angles, profile.candela
+    gi, gt, g_in = interp_axis(g, v)
+    if profile.symmetry is Symmetry.ROTATIONAL:
+        line = table[0]
+        row = line[gi] if v.size == 1 else line[gi] * (1.0 - gt) + line[gi + 1] * gt
+        out[:] = np.where(g_in, row, 0.0)[:, None]
+    else:
+        h, wrap = _plane_grid(profile)
+        ri, rt, r_in = interp_axis(_fold(np.mod(c, 360.0), profile), h)
+        r1 = np.minimum(ri + 1, h.size - 1)
+        if wrap:
+            r1 = np.where(r1 == h.size - 1, 0, r1)
+        planes, local = np.unique(np.concatenate([ri, r1]), return_inverse=True)
+        l0, l1 = local[:c.size], local[c.size:]
+        r0w, r1w = 1.0 - rt, rt
+        nv = v.size
+        flat = table.reshape(-1)
+        base = planes[None, :] * nv
+        for i, j in _row_blocks(g.size, max(c.size, planes.size)):
+            if nv == 1:
+                cols = np.broadcast_to(flat[base], (j - i, planes.size))
+            else:   # each plane interpolated in gamma at these rows: (rows, planes)
+                k = base + gi[i:j, None]
+                cols = flat[k] * (1.0 - gt[i:j, None]) + flat[k + 1] * gt[i:j, None]
+            out[i:j] = cols[:, l0] * r0w + cols[:, l1] * r1w
+        if not (r_in.all() and g_in.all()):
+            out[~(g_in[:, None] & r_in[None, :])] = 0.0
+    f = tilt_factor(profile, tilt)
+    if f != 1.0:
+        out *= f
+    return out
 
 
 def intensity(profile: PhotometricProfile, directions: npt.ArrayLike,
@@ -254,17 +340,33 @@ def mean_over_c(profile: PhotometricProfile) -> FloatArray:
 
 
 def _c_integral(profile: PhotometricProfile) -> FloatArray:
-    """Integral over C (radians) of the interpolated intensity at each stored vertical angle."""
+    """Integral over C (radians) of the interpolated intensity at each stored vertical angle.
+
+    The trapezoid rule on the planes (exact for the interpolant, linear in C), summed plane
+    pair after plane pair in blocks of rows with the running sum carried into the next block:
+    the same additions in the same order as over the whole table at once."""
     sym = profile.symmetry
     h, table = profile.horizontal_angles, profile.candela
     if sym is Symmetry.ROTATIONAL:
         out: FloatArray = 2.0 * math.pi * table[0]
         return out
+    wrap = False
     if sym is Symmetry.NONE:
-        h, table = closed_planes(profile)
+        h, wrap = _plane_grid(profile)
     hr = np.radians(h)
-    dh = np.diff(hr)
-    trap: FloatArray = ((table[:-1] + table[1:]) * (0.5 * dh)[:, None]).sum(axis=0)
+    half = 0.5 * np.diff(hr)                 # one per pair of planes (k, k + 1)
+    pairs = half.size
+    trap: FloatArray | None = None
+    for i, j in _row_blocks(pairs, table.shape[1]):
+        upper = table[i + 1:j + 1]
+        if wrap and j == pairs:              # the last pair closes on the first plane
+            upper = np.vstack([upper, table[:1]])
+        part = (table[i:j] + upper) * half[i:j, None]
+        if trap is not None:
+            part = np.vstack([trap[None, :], part])
+        trap = part.sum(axis=0)
+    if trap is None:                         # a single plane that is not rotational
+        trap = np.zeros(table.shape[1])
     factor = {Symmetry.QUADRANT: 4.0, Symmetry.BILATERAL_0_180: 2.0,
               Symmetry.BILATERAL_90_270: 2.0}.get(sym, 1.0)
     trap *= factor
@@ -282,16 +384,23 @@ def _exact_ab(profile: PhotometricProfile) -> float:
     with dOmega = cos H dH dV (trapezoid in V is exact for the linear pieces)."""
     v = np.radians(profile.vertical_angles)
     table = profile.candela
-    per_h = ((table[:, :-1] + table[:, 1:]) * (0.5 * np.diff(v))[None, :]).sum(axis=1)
+    half = (0.5 * np.diff(v))[None, :]
+    per_h = np.empty(table.shape[0])
+    for i, j in _row_blocks(table.shape[0], table.shape[1]):   # row sums: blocks change nothing
+        per_h[i:j] = ((table[i:j, :-1] + table[i:j, 1:]) * half).sum(axis=1)
     value = float(_lateral_weights(profile.horizontal_angles) @ per_h)
     if _mirrored_v(profile):
         value *= 2.0
     return 2.0 * value if profile.symmetry is Symmetry.LATERAL else value
 
 
-def _exact(profile: PhotometricProfile, tilt: float) -> FluxResult:
+def _exact(profile: PhotometricProfile, tilt: float,
+           c_integral: FloatArray | None = None) -> FluxResult:
+    """The exact flux; `c_integral` is :func:`_c_integral` of a type C profile when the caller
+    has it already (the bake), so that it is not computed twice."""
     if profile.photometric_type is PhotometricType.C:
-        value = float(_gamma_weights(profile.vertical_angles) @ _c_integral(profile))
+        c_int = _c_integral(profile) if c_integral is None else c_integral
+        value = float(_gamma_weights(profile.vertical_angles) @ c_int)
     else:
         value = _exact_ab(profile)
     value *= tilt_factor(profile, tilt)
