@@ -69,6 +69,10 @@ def street(flux: float, name: str, lor: float = 0.9) -> None:
     lobe = np.exp(-(((G - peak) / width) ** 2))
     house = 0.35 + 0.65 * (1 - np.clip(-np.sin(C), 0, None))
     shape = (0.25 * np.cos(G) + lobe) * house
+    # one direction has one intensity: towards nadir every plane blends into their mean
+    # (usdies.claims checks this of every file: pole-inconsistent)
+    blend = np.sin(G) ** 0.5
+    shape = shape * blend + shape.mean(axis=0, keepdims=True) * (1 - blend)
     shape[:, v >= 90] = 0
     cand = scaled(v, h, shape, flux)
     write(name, v, h, cand, flux / lor, "Road luminaire, asymmetric type II",
