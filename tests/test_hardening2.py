@@ -363,3 +363,61 @@ def test_a_tilt_files_warnings_reach_the_report(tmp_path: Path) -> None:
     assert "tilt file lamp.tlt, line 1" in text and "bad-tilt-geometry" in text
     assert "negative-tilt-factor" in text
     assert "tilt file lamp.tlt" in r.stderr
+
+
+# -- 6. a full disk mid-run -------------------------------------------------------------------
+def test_a_full_disk_names_the_stages_it_failed_and_a_rerun_completes_them(
+        tmp_path: Path) -> None:
+    import OpenImageIO as oiio
+    from test_hardening import slow_batch
+
+    stages = slow_batch(tmp_path / "in")
+    with tmpfs(tmp_path / "disk", "96k") as disk:
+        out = disk / "out"
+        r = cli("process", *stages, "-o", str(out), "-q", "--report", str(tmp_path / "r.json"))
+        assert r.returncode == 1 and "Traceback" not in r.stderr
+        doc = json.loads((tmp_path / "r.json").read_text())
+        failed = [s["stage"] for s in doc["stages"] if not s["ok"]]
+        assert failed and all(s in r.stderr for s in failed)   # each failed stage named
+        text = json.dumps(doc)
+        assert "No space left on device" in text
+        for p in out.rglob("*"):   # what was published is whole (or not there)
+            assert ".usdies-tmp." not in p.name
+            if p.suffix == ".png":
+                assert p.stat().st_size > 0 and not oiio.ImageBuf(str(p)).has_error, p
+            if p.suffix == ".ies":
+                assert usdies_profile_reads(p), p
+        subprocess.run(["mount", "-o", "remount,size=64m", str(disk)], check=True)
+        again = cli("process", *stages, "-o", str(out), "-q")
+        assert again.returncode == 0, again.stderr
+        assert len(list(out.glob("s*.usda"))) == 2 * len(stages)   # root and override each
+        for p in (out / "textures").glob("*.png"):
+            buf = oiio.ImageBuf(str(p))
+            assert not buf.has_error and buf.spec().width > 0
+
+
+def usdies_profile_reads(path: Path) -> bool:
+    import usdies
+
+    try:
+        return usdies.read_profile(path, strict=True).max_candela > 0
+    except usdies.UsdiesError:
+        return False
+
+
+def test_a_tolerance_no_texture_meets_is_clamped_and_said_once_per_light(tmp_path: Path) -> None:
+    stage = light_stage(tmp_path / "shot" / "shot.usda", lights=8)
+    layer = Sdf.Layer.FindOrOpen(str(stage))
+    for k in range(8):
+        Sdf.AttributeSpec(layer.GetPrimAtPath(f"/World/L{k}"), S.BAKE_TOLERANCE,
+                          vt.Float, variability=Sdf.VariabilityUniform).default = 1e-12
+    layer.Save()
+    r = cli("process", str(stage), "-o", str(tmp_path / "out"), "-q", "--report",
+            str(tmp_path / "r.json"), timeout=300)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["profiles_baked"] == 1                     # one bake for the eight lights
+    for light in doc["stages"][0]["lights"]:
+        said = [w for w in light["warnings"] if "cannot be met" in w]
+        assert len(said) == 1 and "1e-12" in said[0], light["warnings"]
+        assert light["status"] == "baked"

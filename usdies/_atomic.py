@@ -8,7 +8,7 @@ import tempfile
 from collections.abc import Iterator
 
 __all__ = ["TEMP_PREFIX", "atomic_write_bytes", "publish", "remove_stale_temporaries",
-           "temporary_beside"]
+           "temporary_beside", "temporary_prefix", "writer_id"]
 
 TEMP_PREFIX = ".usdies-tmp."
 """Temporary files are named TEMP_PREFIX + '<writer>-<pid>.' + the target's name + a random
@@ -49,6 +49,13 @@ def _writer() -> str:
     return _WRITER[0]
 
 
+def temporary_prefix(path: str) -> str:
+    """The start of every temporary file name for `path` (TEMP_PREFIX, this writer's id and
+    process id, the target's name): writers that name their own temporaries use it, so that
+    :func:`remove_stale_temporaries` judges them all alike."""
+    return f"{TEMP_PREFIX}{_writer()}-{os.getpid()}.{os.path.basename(path)}."
+
+
 @contextlib.contextmanager
 def temporary_beside(path: str, suffix: str | None = None) -> Iterator[str]:
     """A fresh temporary file name in `path`'s folder (same file system, so a rename onto
@@ -57,8 +64,7 @@ def temporary_beside(path: str, suffix: str | None = None) -> Iterator[str]:
     end = suffix if suffix is not None else (os.path.splitext(path)[1] or ".tmp")
     try:
         fd, tmp = tempfile.mkstemp(
-            prefix=f"{TEMP_PREFIX}{_writer()}-{os.getpid()}.{os.path.basename(path)}.",
-            suffix=end,
+            prefix=temporary_prefix(path), suffix=end,
             dir=folder)
     except OSError as exc:
         from .errors import UsdiesError

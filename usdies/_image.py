@@ -10,8 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _atomic
-from ._atomic import TEMP_PREFIX
+from ._atomic import temporary_prefix
 from .errors import UsdiesError
 
 __all__ = ["check_complete", "write_image"]
@@ -24,12 +23,10 @@ def _temporary_name(path: str) -> str:
     """A temporary name beside `path` that no file has (same folder, so a rename onto `path`
     is atomic), named as :func:`usdies._atomic.temporary_beside` names them so that
     :func:`usdies._atomic.remove_stale_temporaries` tells a killed process's leftovers: the
-    prefix (with the writer's id where _atomic has one), the process id, the target's name, a
+    prefix (:func:`usdies._atomic.temporary_prefix`: writer and process ids, the target's name), a
     random part, and the target's suffix, which tells OpenImageIO the format."""
     folder = os.path.dirname(os.path.abspath(path))
-    writer = getattr(_atomic, "_writer", None)
-    owner = f"{writer()}-{os.getpid()}" if writer is not None else str(os.getpid())
-    head = f"{TEMP_PREFIX}{owner}.{os.path.basename(path)}."
+    head = temporary_prefix(path)
     end = os.path.splitext(path)[1]
     while True:
         tmp = os.path.join(folder, f"{head}{secrets.token_hex(6)}{end}")

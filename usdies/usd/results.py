@@ -160,6 +160,8 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
     warnings = [f"profile {s.file}: {d}" for d in profile.diagnostics   # (a TILT file's
                 if d.severity is not Severity.INFO]                        # included)
     warnings += claims
+    if result.unreachable:   # a tolerance no texture meets: clamped to the best one, said once
+        warnings.append(f"{result.unreachable} (photometric:bake:tolerance)")
     if usdlux is None:
         why = (f"a {s.prim_type or 'typeless'} light has no single intensity factor for "
                f"target {target.name}" if s.prim_type not in target.emission else

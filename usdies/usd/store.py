@@ -153,7 +153,8 @@ def _read_baked(path: str, profile: PhotometricProfile) -> BakeResult | None:
                           float(meta["usdies:maxIntensity"]), float(meta["usdies:error"]),
                           float(meta.get("usdies:maxError", "nan")),
                           float(meta["usdies:tolerance"]), float(meta["usdies:flux"]),
-                          None if res in (None, "None") else float(res))
+                          None if res in (None, "None") else float(res),
+                          meta.get("usdies:unreachable") or None)
     except Exception:  # unreadable or foreign file: bake again (atomically replacing it)
         return None
 
