@@ -204,3 +204,47 @@ def test_a_stage_with_an_error_is_never_skipped(tmp_path: Path) -> None:
     shutil.copyfile(PROFILES / "gallery_spot_15.ies", src.parent / "profiles" / "missing.ies")
     again = process_stage(str(src), str(out))
     assert again.ok and not again.unchanged
+
+
+def test_an_unrelated_file_beside_the_stage_does_not_make_a_rerun_work(tmp_path: Path) -> None:
+    src = shot(tmp_path)
+    out = tmp_path / "out"
+    assert process_stage(str(src), str(out)).ok
+    (src.parent / "shot.v002.usda").write_text("#usda 1.0\n")   # another version, saved
+    (src.parent / "profiles" / "other.ies").write_bytes(b"x")  # another profile, copied in
+    assert process_stage(str(src), str(out)).unchanged
+
+
+def test_a_search_path_sublayer_shadowed_beside_the_stage_processes_again(
+        tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    library = tmp_path / "studio"
+    (library / "sets").mkdir(parents=True)
+    src = shot(tmp_path, lights=1)
+    shutil.move(str(src.parent / "set.usda"), str(library / "sets" / "set.usda"))
+    shutil.move(str(src.parent / "rig.usda"), str(library / "sets" / "rig.usda"))
+    shutil.copytree(src.parent / "profiles", library / "sets" / "profiles")
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    layer.subLayerPaths[0] = "sets/set.usda"              # found through the search path
+    layer.Save()
+    (src.parent / "sets").mkdir()                          # (an empty folder beside it)
+    env = {**os.environ, "PXR_AR_DEFAULT_SEARCH_PATH": str(library)}
+    probe = ("import sys; from usdies.usd.process import process_stage; "
+             "r = process_stage(sys.argv[1], sys.argv[2]); print(r.ok, r.unchanged, "
+             "len(r.lights))")
+
+    def run() -> list[str]:
+        r = subprocess.run([sys.executable, "-c", probe, str(src), str(tmp_path / "out")],
+                           env=env, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return r.stdout.split()
+
+    assert run() == ["True", "False", "2"]
+    assert run() == ["True", "True", "2"]
+    # a set without the rig's lamp, beside the shot: Ar finds it first from now on
+    bare = Sdf.Layer.CreateNew(str(src.parent / "sets" / "set.usda"))
+    Sdf.PrimSpec(bare, "World", Sdf.SpecifierDef, "Xform")
+    bare.Save()
+    assert run() == ["True", "False", "1"]

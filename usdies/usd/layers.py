@@ -32,10 +32,13 @@ def _check_file(path: str, what: str) -> None:
                           f"expected a layer ({what})")
 
 
-def open_layers(stage_path: str) -> list[Any]:
+def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = None
+                ) -> list[Any]:
     """Every layer the stage's composition arcs name, opened with Sdf after checking that
     each is a regular file (a directory, a FIFO, a socket or a device is refused). Keep the
-    list while opening the stage.
+    list while opening the stage. `search_assets`, when given, receives (authored asset path,
+    resolved path) of every arc named by a search-path asset path (what a file appearing
+    beside the layer that names it, or earlier on the search path, would replace).
 
     Raises:
         UsdiesError: a layer that is not a regular file, naming it and the layer that names
@@ -58,6 +61,9 @@ def open_layers(stage_path: str) -> list[Any]:
                 continue
             identifier = layer.ComputeAbsolutePath(asset)
             resolved = str(resolver.Resolve(identifier)) if identifier else ""
+            if search_assets is not None and resolved and not asset.startswith(("./", "../")) \
+                    and not os.path.isabs(asset) and "://" not in asset:
+                search_assets.append((asset, resolved))
             if not resolved or resolved in seen:
                 continue
             seen.add(resolved)

@@ -247,7 +247,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         if not writes & set(kept.layers):
             return kept
     try:
-        held = open_layers(stage_path)   # no layer that is not a file reaches USD
+        arcs: list[tuple[str, str]] = []
+        held = open_layers(stage_path, arcs)   # no layer that is not a file reaches USD
     except UsdiesError as exc:
         report.error = f"{stage_path}: cannot open the stage: {exc}"
         return report
@@ -262,6 +263,9 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         return report
     report.layers = sorted({os.path.realpath(layer.realPath) for layer in stage.GetUsedLayers()
                             if layer.realPath})
+    clip_layers = set(report.layers) - {os.path.realpath(layer.realPath) for layer in
+                                        stage.GetUsedLayers(includeClipLayers=False)
+                                        if layer.realPath}
     writes = {os.path.realpath(p) for p in (root_out, photo_out)} | set(batch_outputs)
     clash = sorted(writes & set(report.layers))
     if clash:   # real paths: an output folder or an input given through a symlink included
@@ -380,7 +384,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     report.output = root_out
     if report.ok:
         _save_record(report, run_settings, outdir, root_out, photo_out,
-                     [os.path.join(outdir, name) for name in wrappers], shas, computed, store)
+                     [os.path.join(outdir, name) for name in wrappers], shas, computed, store,
+                     arcs, clip_layers)
     return report
 
 
@@ -396,13 +401,15 @@ def _save_record(report: StageReport, settings: dict[str, Any], outdir: str, roo
                  photo_out: str, wrappers: list[str],
                  shas: dict[LightSettings, str | LightError],
                  computed: dict[LightSettings, LightResult | LightError],
-                 store: TextureStore) -> None:
+                 store: TextureStore, arcs: list[tuple[str, str]], clip_layers: set[str]
+                 ) -> None:
     """Keep what this clean run depended on and wrote (see :mod:`.state`); a record that
     cannot be written only costs the next run its shortcut."""
     from .assets import split_package
     from .instances import is_search_path
 
-    profiles, search = set(), set()
+    profiles: set[str] = set()
+    search = set(arcs)
     for s, sha in shas.items():
         if isinstance(sha, LightError) or s.resolved is None:
             continue
@@ -424,6 +431,7 @@ def _save_record(report: StageReport, settings: dict[str, Any], outdir: str, roo
     with contextlib.suppress(OSError, UsdiesError):
         save_record(outdir, root_out, settings=settings, layers=report.layers,
                     profiles=profiles, search_assets=search,
+                    watched_folders=sorted({os.path.dirname(c) for c in clip_layers}),
                     outputs=[o for o in outputs if os.path.isfile(o)],
                     report={k: v for k, v in asdict(report).items()
                             if k not in ("stage", "output", "profiles_baked")})

@@ -6,11 +6,13 @@ After a stage is processed without a problem, ``OUT/.usdies/NAME.usda.json`` rec
 * every layer the stage used (sublayers, references, payloads, value clips): real path, size
   and modification time in nanoseconds; the same of every profile (and TILT file) its lights
   read;
-* the modification time of every folder those live in, and of Ar's search-path folders: a
-  file that appears in one (a sublayer, a reference or a profile that did not resolve before,
-  or one that would now be found first) changes its folder's time;
-* for every profile named by a search-path asset path, where it resolved; a file of that name
-  beside any of the stage's layers (which Ar would now find first) counts as a change;
+* for every profile and composition arc named by a search-path asset path, where it
+  resolved: resolving it again must give the same file, and a file of that name beside any
+  of the stage's layers (which Ar would now find first) counts as a change (a file that
+  appears elsewhere changes nothing: an anchored path names one file, and one that did not
+  resolve made the last run fail, which keeps no record);
+* the modification time of the folders of value-clip layers (a new clip file there may
+  join the stage);
 * the run's settings (target, layer format, allowed roots, the environment variables and the
   configuration file usdies and Ar read) and the usdies version;
 * every file the run wrote for the stage (its layers, wrappers, textures and renderer files):
@@ -76,20 +78,18 @@ def _settings(settings: dict[str, Any]) -> dict[str, Any]:
             "config": [config, _stat(config)]}
 
 
-def _search_folders() -> list[str]:
-    return [d for d in os.environ.get("PXR_AR_DEFAULT_SEARCH_PATH", "").split(os.pathsep) if d]
-
-
 def save_record(outdir: str, root_out: str, *, settings: dict[str, Any],
                 layers: Iterable[str], profiles: Iterable[str],
                 search_assets: Iterable[tuple[str, str]], outputs: Iterable[str],
-                report: dict[str, Any]) -> None:
+                report: dict[str, Any], watched_folders: Iterable[str] = ()) -> None:
     """Write the record of a clean run (see the module notes). `profiles`: the files the
     lights' profiles were read from (the package for a profile inside one); `search_assets`:
-    (authored search-path asset path, resolved path) of profiles; `outputs`: absolute paths
-    of the files the run wrote for the stage."""
+    (authored search-path asset path, resolved path) of profiles and composition arcs;
+    `outputs`: absolute paths of the files the run wrote for the stage; `watched_folders`:
+    folders in which any new file counts as a change (those of value-clip layers)."""
+    layers = list(layers)
     files = sorted(set(layers) | set(profiles))
-    folders = sorted({os.path.dirname(f) for f in files} | set(_search_folders()))
+    folders = sorted(set(watched_folders))
     written = sorted(set(outputs))
     doc = {"settings": _settings(settings),
            "files": [[f, _stat(f)] for f in files],
