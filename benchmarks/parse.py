@@ -1,14 +1,26 @@
-"""Benchmark: read the whole photometric corpus, side by side with the floor.
+"""Benchmark: read the whole photometric corpus, per size class, side by side with the floor
+and with the peers.
 
-The floor is bare numpy float tokenising of the same bytes: for each file, split its numeric
-section (after the IES TILT line, after the EULUMDAT lamp sets) and convert the numbers the
-profile holds with one ``np.array(tokens, dtype=float64)`` call. Every reader must read the
-numbers at least once, so ``ratio_vs_tokenize`` = usdies time / floor time says how much the
-parsing, checking, diagnostics and model building cost on top.
+The floor is bare numpy float tokenising of the same bytes: for each file, the numeric section
+(after the IES TILT line, after the EULUMDAT lamp sets, up to the last number the profile holds)
+converted with ``np.array(section.split(), dtype=float64)`` and with ``np.fromstring(section,
+sep=" ")``, whichever is faster on that file (the cheaper of the two is the floor; both are
+reported). Every reader must read the numbers at least once, so ``ratio_vs_floor`` = usdies
+time / floor time says what the parsing, checking, diagnostics and model building cost on top.
 
-Both are timed in the same process, interleaved, over several passes; the medians are reported.
-The ratio is of CPU time (process_time), which neighbours on a shared machine cannot inflate;
-the wall-clock ratio is reported beside it.
+The peer is the pure-Python eulumdat-py (``pyldt.LdtReader.read``, EULUMDAT) with eulumdat-ies
+(``eulumdat_ies.ies_to_ldt``, IES): timed where it is installed (``pip install eulumdat-py
+eulumdat-ies``, the ``bench`` extra), from the file's path as its API takes it, and compared with
+usdies reading the same paths, over the files the peer reads without an exception (it reads type
+C, TILT=NONE IES files only).
+
+Everything is timed in one process, interleaved file by file (usdies from bytes, the two floors,
+usdies from the path, the peer, in an order that turns each pass), over several passes: a
+neighbour that slows the shared machine for a moment slows every contender of that file alike.
+Per file the median of the passes counts; a class's time per file is the sum of its files'
+medians over their number. Size classes: under 10 KB, 10 to 100 KB, over 100 KB (KB = 1,024
+bytes).
+
 The last line of output is one JSON object with the figures.
 
     .venv/bin/python benchmarks/parse.py [--passes N] [--corpus DIR]
@@ -17,11 +29,15 @@ The last line of output is one JSON object with the figures.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import re
 import statistics
 import sys
 import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -31,10 +47,16 @@ import usdies
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT = ROOT.parent / "shared" / "photometry"
 TILT_LINE = re.compile(rb"(?im)^[ \t]*TILT[ \t]*=")
+IES_TOKEN = re.compile(rb"[^\s,]+")   # IES: commas separate values
+LDT_TOKEN = re.compile(rb"\S+")       # EULUMDAT: a comma is a decimal point
+KB = 1024
+CLASSES = (("<10KB", 0, 10 * KB), ("10-100KB", 10 * KB, 100 * KB), (">100KB", 100 * KB, 1 << 62))
+PEER = "eulumdat-py+eulumdat-ies"
 
 
-def numeric_section(data: bytes, profile: usdies.PhotometricProfile) -> tuple[int, bytes, int]:
-    """(start offset, what a comma stands for, number of values) of a file's numeric data."""
+def numeric_section(data: bytes, profile: usdies.PhotometricProfile) -> tuple[int, int, bytes, int]:
+    """(start offset, end offset, what a comma stands for, number of values) of the numbers a
+    file's profile holds: data[start:end] holds exactly them."""
     if profile.format == "ies":
         m = TILT_LINE.search(data)
         assert m is not None
@@ -43,14 +65,122 @@ def numeric_section(data: bytes, profile: usdies.PhotometricProfile) -> tuple[in
             + profile.candela.size
         if profile.tilt is not None and profile.tilt.source == "include":
             n += 2 + 2 * profile.tilt.angles.size
-        return start, b" ", n
-    e = profile.eulumdat
-    assert e is not None
-    start = 0
-    for _ in range(26 + 6 * len(e.lamp_sets)):
-        start = data.find(b"\n", start) + 1
-    n = 10 + e.c_plane_count + e.gamma_count + profile.candela.size
-    return start, b".", n
+        token, comma = IES_TOKEN, b" "
+    else:
+        e = profile.eulumdat
+        assert e is not None
+        start = 0
+        for _ in range(26 + 6 * len(e.lamp_sets)):
+            start = data.find(b"\n", start) + 1
+        n = 10 + e.c_plane_count + e.gamma_count + profile.candela.size
+        token, comma = LDT_TOKEN, b"."
+    end = start
+    for i, m in enumerate(token.finditer(data, start)):
+        if i == n - 1:
+            end = m.end()
+            break
+    return start, end, comma, n
+
+
+def load_peer() -> Callable[[Path], object] | None:
+    """The peer's reader of a path, or None when eulumdat-py and eulumdat-ies are missing."""
+    try:
+        from eulumdat_ies import ies_to_ldt  # type: ignore[import-not-found]
+        from pyldt import LdtReader  # type: ignore[import-not-found]
+    except ImportError:
+        return None
+    warnings.filterwarnings("ignore", module="eulumdat_ies")  # absolute photometry: a warning
+
+    def read(path: Path) -> object:
+        if path.suffix.lower() == ".ies":
+            return ies_to_ldt(path)
+        return LdtReader.read(path)
+
+    return read
+
+
+@dataclass
+class Case:
+    """One corpus file and its timings, seconds, one per pass, by contender."""
+
+    path: Path
+    fmt: str
+    data: bytes
+    start: int
+    end: int
+    comma: bytes
+    values: int
+    peer_reads: bool
+    times: dict[str, list[float]] = field(default_factory=dict)
+
+    def median(self, who: str) -> float:
+        return statistics.median(self.times[who])
+
+
+def contenders(case: Case, peer: Callable[[Path], object] | None) -> \
+        list[tuple[str, Callable[[], object]]]:
+    data, fmt, path = case.data, case.fmt, case.path
+    start, end, comma = case.start, case.end, case.comma
+
+    def usdies_bytes() -> object:
+        return usdies.read_profile(data, format=fmt)
+
+    def floor_split() -> object:
+        section = data[start:end]
+        if b"," in section:
+            section = section.replace(b",", comma)
+        return np.array(section.split(), dtype=np.float64)
+
+    def floor_fromstring() -> object:
+        section = data[start:end]
+        if b"," in section:
+            section = section.replace(b",", comma)
+        return np.fromstring(section, dtype=np.float64, sep=" ")
+
+    def usdies_path() -> object:
+        return usdies.read_profile(path)
+
+    out: list[tuple[str, Callable[[], object]]] = [
+        ("usdies", usdies_bytes), ("floor_split", floor_split),
+        ("floor_fromstring", floor_fromstring), ("usdies_path", usdies_path)]
+    if peer is not None and case.peer_reads:
+        out.append(("peer", lambda: peer(path)))
+    return out
+
+
+def summarise(cases: list[Case], peer: bool) -> dict[str, object]:
+    """Per-file figures, microseconds, of a group of files, and their ratios."""
+    n = len(cases)
+    if not n:
+        return {"files": 0}
+
+    def per_file(who: str, group: list[Case]) -> float:
+        return sum(c.median(who) for c in group) / len(group) * 1e6
+
+    ours = per_file("usdies", cases)
+    split = per_file("floor_split", cases)
+    fromstring = per_file("floor_fromstring", cases)
+    floor = sum(min(c.median("floor_split"), c.median("floor_fromstring"))
+                for c in cases) / n * 1e6
+    out: dict[str, object] = {
+        "files": n,
+        "kb_per_file": round(sum(len(c.data) for c in cases) / n / KB, 2),
+        "values_per_file": round(sum(c.values for c in cases) / n, 1),
+        "usdies_us": round(ours, 2),
+        "floor_us": round(floor, 2),
+        "floor_split_us": round(split, 2),
+        "floor_fromstring_us": round(fromstring, 2),
+        "ratio_vs_floor": round(ours / floor, 3),
+        "ratio_vs_fromstring": round(ours / fromstring, 3),
+        "usdies_path_us": round(per_file("usdies_path", cases), 2),
+    }
+    read = [c for c in cases if c.peer_reads]
+    if peer and read:
+        mine, theirs = per_file("usdies_path", read), per_file("peer", read)
+        out.update({"peer_files": len(read), "peer_us": round(theirs, 2),
+                    "usdies_path_us_on_peer_files": round(mine, 2),
+                    "ratio_vs_peer": round(mine / theirs, 3)})
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,8 +193,8 @@ def main(argv: list[str] | None = None) -> int:
     if not paths:
         print(f"no photometric files under {args.corpus}", file=sys.stderr)
         return 1
-    blobs: list[tuple[str, bytes]] = []
-    plans: list[tuple[bytes, int, bytes, int]] = []
+    peer = load_peer()
+    cases: list[Case] = []
     failed = 0
     for p in paths:
         data = p.read_bytes()
@@ -76,62 +206,65 @@ def main(argv: list[str] | None = None) -> int:
         except usdies.UsdiesError:
             failed += 1
             continue
-        blobs.append((fmt, data))
-        start, sep, n = numeric_section(data, prof)
-        plans.append((data, start, sep, n))
-
-    def run_usdies() -> None:
-        for fmt, data in blobs:
-            usdies.read_profile(data, format=fmt)
-
-    def run_floor() -> None:
-        for data, start, sep, n in plans:
-            section = data[start:]
-            if b"," in section:
-                section = section.replace(b",", sep)
-            np.array(section.split()[:n], dtype=np.float64)
-
-    ours: list[float] = []
-    floor: list[float] = []
-    cpu_ours: list[float] = []
-    cpu_floor: list[float] = []
-    run_usdies()
-    run_floor()
-    clock, cpu = time.perf_counter, time.process_time
-    for _ in range(args.passes):
-        t0, c0 = clock(), cpu()
-        run_usdies()
-        t1, c1 = clock(), cpu()
-        run_floor()
-        t2, c2 = clock(), cpu()
-        ours.append(t1 - t0)
-        floor.append(t2 - t1)
-        cpu_ours.append(c1 - c0)
-        cpu_floor.append(c2 - c1)
-    # the ratio uses CPU time: on a shared machine, time stolen by neighbours shows in wall
-    # time but not in the process's CPU time (both sides are single-threaded and CPU-bound)
-    ratios = [a / b for a, b in zip(cpu_ours, cpu_floor, strict=True)]
-    wall_ratios = [a / b for a, b in zip(ours, floor, strict=True)]
-    m_ours, m_floor = statistics.median(ours), statistics.median(floor)
-    nbytes = sum(len(d) for _, d in blobs)
+        start, end, comma, n = numeric_section(data, prof)
+        reads = False
+        if peer is not None:
+            try:
+                peer(p)
+                reads = True
+            except Exception:  # the peer's own errors, whatever their type
+                reads = False
+        case = Case(p, fmt, data, start, end, comma, n, reads)
+        for who, call in contenders(case, peer):  # warm up; each floor reads every number
+            got = call()
+            if who.startswith("floor"):
+                assert isinstance(got, np.ndarray) and got.size == n, (p, who)
+        cases.append(case)
+    for passno in range(args.passes):
+        gc.collect()
+        for case in cases:
+            todo = contenders(case, peer)
+            turn = passno % len(todo)
+            for who, call in todo[turn:] + todo[:turn]:
+                t0 = time.perf_counter()
+                call()
+                case.times.setdefault(who, []).append(time.perf_counter() - t0)
+    classes = {name: summarise([c for c in cases if lo <= len(c.data) < hi], peer is not None)
+               for name, lo, hi in CLASSES}
+    by_format = {f"{name} {fmt}": summarise([c for c in cases if lo <= len(c.data) < hi
+                                             and c.fmt == fmt], peer is not None)
+                 for name, lo, hi in CLASSES for fmt in ("ies", "eulumdat")}
+    overall = summarise(cases, peer is not None)
+    nbytes = sum(len(c.data) for c in cases)
+    total = sum(c.median("usdies") for c in cases)
     result = {
         "benchmark": "parse",
-        "files": len(blobs),
+        "files": len(cases),
         "failed_files": failed,
         "bytes": nbytes,
         "passes": args.passes,
-        "usdies_ms_per_pass": round(m_ours * 1e3, 3),
-        "tokenize_ms_per_pass": round(m_floor * 1e3, 3),
-        "usdies_us_per_file": round(m_ours / len(blobs) * 1e6, 2),
-        "usdies_mb_per_s": round(nbytes / m_ours / 1e6, 2),
-        "ratio_vs_tokenize": round(statistics.median(ratios), 3),
-        "ratio_min": round(min(ratios), 3),
-        "ratio_max": round(max(ratios), 3),
-        "ratio_wall_clock": round(statistics.median(wall_ratios), 3),
+        "peer": PEER if peer is not None else None,
+        "usdies_ms_per_pass": round(total * 1e3, 3),
+        "tokenize_ms_per_pass": round(sum(c.median("floor_split") for c in cases) * 1e3, 3),
+        "usdies_us_per_file": overall["usdies_us"],
+        "usdies_mb_per_s": round(nbytes / total / 1e6, 2),
+        "ratio_vs_tokenize": round(total / sum(c.median("floor_split") for c in cases), 3),
+        "ratio_vs_floor": overall["ratio_vs_floor"],
+        "ratio_vs_fromstring": overall["ratio_vs_fromstring"],
+        "ratio_vs_peer": overall.get("ratio_vs_peer"),
+        "classes": classes,
+        "by_format": by_format,
     }
-    print(f"{len(blobs)} files ({nbytes / 1e6:.2f} MB), {failed} broken skipped; "
-          f"usdies {result['usdies_ms_per_pass']} ms/pass, floor "
-          f"{result['tokenize_ms_per_pass']} ms/pass")
+    print(f"{len(cases)} files ({nbytes / 1e6:.2f} MB), {failed} broken skipped, {args.passes} "
+          f"passes; peer: {PEER if peer is not None else 'not installed'}")
+    print(f"{'class':<20}{'files':>6}{'usdies':>10}{'floor':>10}{'ratio':>7}"
+          f"{'path':>10}{'peer':>10}{'ratio':>7}   (microseconds per file)")
+    for name, row in [*classes.items(), *by_format.items(), ("overall", overall)]:
+        if not row.get("files"):
+            continue
+        print(f"{name:<20}{row['files']:>6}{row['usdies_us']:>10}{row['floor_us']:>10}"
+              f"{row['ratio_vs_floor']:>7}{row['usdies_path_us']:>10}"
+              f"{row.get('peer_us', '-')!s:>10}{row.get('ratio_vs_peer', '-')!s:>7}")
     print(json.dumps(result))
     return 0
 

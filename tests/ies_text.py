@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+import numpy.typing as npt
+
 
 def ies_text(
     *,
@@ -90,3 +93,62 @@ def ldt_text(
     lines += [f(v) for v in values]
     lines += list(trailer)
     return eol.join(lines) + eol
+
+
+# -- large tables, built at C speed --------------------------------------------------------
+def _angles(n: int, step: float) -> tuple[bytes, npt.NDArray[np.float64]]:
+    """n angles 0, step, 2 step, ... written with 4 decimals, and what they read as (float()
+    of each text: a reference that owes nothing to the readers)."""
+    texts = ["%.4f" % (k * step) for k in range(n)]
+    return " ".join(texts).encode(), np.array([float(t) for t in texts])
+
+
+def _rows(nv: int, wide: bool) -> tuple[list[bytes], npt.NDArray[np.float64]]:
+    """Two rows of nv candela values as text (a line each) and their values, (2, nv). `wide`:
+    6.6 characters a value on average (123.45 and 12.34), so that 10 million of them come
+    near the 64 MiB file limit; else 2 to 4 (0 to 999)."""
+    if wide:
+        texts = [["%.2f" % (100 + (3 * v + r) % 900 + 0.25 * r) if v % 5 < 3 else
+                  "%.2f" % (10 + (7 * v + r) % 90 + 0.5) for v in range(nv)] for r in (0, 1)]
+    else:
+        texts = [[str((7 * v + 13 * r) % 1000) for v in range(nv)] for r in (0, 1)]
+    return ([(" ".join(t) + "\n").encode() for t in texts],
+            np.array([[float(x) for x in t] for t in texts]))
+
+
+def ies_grid(nv: int, nh: int, *, wide: bool = False) -> tuple[bytes, npt.NDArray[np.float64],
+                                                                npt.NDArray[np.float64],
+                                                                npt.NDArray[np.float64]]:
+    """A type C LM-63-2002 file of `nv` vertical x `nh` horizontal angles (up to 100,000
+    each), built by repeating bytes, not a Python loop per value: 10 million values take a
+    fraction of a second. Vertical angles are k x 0.0018 x (100,000 // nv) degrees (0 to
+    under 180), horizontal k x 0.0036 x (100,000 // nh) (0 to under 360); the candela rows
+    alternate between two (see `_rows`). Returns (data, vertical, horizontal, rows): the
+    candela of horizontal angle h is ``rows[h % 2]``."""
+    vtext, vert = _angles(nv, 0.0018 * (100_000 // nv))
+    htext, horiz = _angles(nh, 0.0036 * (100_000 // nh))
+    (a, b), rows = _rows(nv, wide)
+    head = (b"IESNA:LM-63-2002\n[TEST] grid\n[MANUFAC] usdies tests\nTILT=NONE\n"
+            b"1 -1 1 %d %d 1 2 0 0 0\n1 1 10\n" % (nv, nh))
+    body = (a + b) * (nh // 2) + (a if nh % 2 else b"")
+    return head + vtext + b"\n" + htext + b"\n" + body, vert, horiz, rows
+
+
+def ldt_grid(mc: int, ng: int) -> tuple[bytes, npt.NDArray[np.float64],
+                                        npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """A EULUMDAT file without symmetry (Isym 0) of `mc` C planes x `ng` gamma angles (up to
+    100,000 each), one value a line, built by repeating bytes. C angles are k x 0.0036 x
+    (100,000 // mc) degrees, gamma angles k x 0.0018 x (100,000 // ng); 1000 lm and a
+    conversion factor of 1, so that cd/klm read as candela. Returns (data, C angles, gamma
+    angles, rows): the intensities of plane c are ``rows[c % 2]``."""
+    ctext, c_angles = _angles(mc, 0.0036 * (100_000 // mc))
+    gtext, gammas = _angles(ng, 0.0018 * (100_000 // ng))
+    (a, b), rows = _rows(ng, False)
+    a, b = a.replace(b" ", b"\n"), b.replace(b" ", b"\n")
+    lines = [b"usdies tests", b"0", b"0", b"%d" % mc, b"0", b"%d" % ng, b"0", b"grid", b"grid",
+             b"1", b"grid.ldt", b"tests", b"100", b"100", b"10", b"100", b"100", b"0", b"0",
+             b"0", b"0", b"100", b"100", b"1", b"0", b"1", b"1", b"LED", b"1000", b"3000K",
+             b"80", b"10", *([b"0.5"] * 10)]
+    body = (a + b) * (mc // 2) + (a if mc % 2 else b"")
+    return (b"\n".join(lines) + b"\n" + ctext.replace(b" ", b"\n") + b"\n"
+            + gtext.replace(b" ", b"\n") + b"\n" + body, c_angles, gammas, rows)

@@ -383,3 +383,37 @@ def test_declared_flux_is_gone_lamp_and_luminaire_flux_remain() -> None:
     assert {"lamp_flux", "luminaire_flux"} <= set(photometry.__all__)
 
 
+
+
+# -- the models' quick constructors (issue 13) ----------------------------------------------------
+def test_the_models_quick_init_takes_what_the_dataclass_init_takes() -> None:
+    # the readers build a profile, its opening, multipliers, EULUMDAT header and lamp sets
+    # for every file: each class's __init__ stores the fields straight away instead of
+    # through object.__setattr__ one by one (issue 13), with the generated one's signature
+    import dataclasses
+    import inspect
+
+    from usdies.formats._common import Source
+    from usdies.profile import EulumdatHeader, LuminousOpening, Multipliers, Tilt
+
+    classes = [usdies.PhotometricProfile, usdies.Diagnostic, usdies.LampSet, LuminousOpening,
+               Multipliers, Tilt, EulumdatHeader, Source]
+    for cls in classes:
+        params = list(inspect.signature(cls).parameters.values())
+        fields = dataclasses.fields(cls)
+        assert [p.name for p in params] == [f.name for f in fields], cls
+        assert [p.default for p in params] == [
+            inspect.Parameter.empty if f.default is dataclasses.MISSING else f.default
+            for f in fields], cls
+        assert cls.__init__.__qualname__ == f"{cls.__qualname__}.__init__"
+    ldt, ies = usdies.read_profile(LDT), usdies.read_profile(IES)
+    for p in (ldt, ies):
+        for obj in (p, p.opening, p.multipliers, *p.diagnostics,
+                    *((p.eulumdat, *p.eulumdat.lamp_sets) if p.eulumdat else ())):
+            copy = dataclasses.replace(obj)  # type: ignore[type-var]
+            assert copy == obj and list(vars(copy)) == list(vars(obj))
+            with pytest.raises(dataclasses.FrozenInstanceError):
+                obj.__setattr__(dataclasses.fields(obj)[0].name, None)
+    with pytest.raises(TypeError, match="missing 1 required positional argument: 'wattage'"):
+        usdies.LampSet(1, "LED", 1000.0, "3000K", "80")  # type: ignore[call-arg]
+    assert usdies.Diagnostic("c", Severity.INFO, None, None, "m").line is None

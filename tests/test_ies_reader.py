@@ -519,3 +519,23 @@ def test_a_bad_number_at_the_end_of_a_large_file_is_located_quickly() -> None:
     small, big = failing(data(10_000), "found 'x'"), failing(data(80_000), "found 'x'")
     assert python_lines(big) - python_lines(small) < 21 * (80_000 - 10_000) / 20
     assert time_ratio(small, big) < 32
+
+
+@pytest.mark.parametrize("multiplier, flushed", [("0.00000001", True), ("0.0000001", False)])
+def test_subnormal_products_of_decimals_written_out_are_still_found(multiplier: str,
+                                                                     flushed: bool) -> None:
+    # 1e-300 written out (299 zeros after the point) x a multiplier of 1e-8 is 1e-308, under
+    # the smallest normal float: the reader looks for subnormal values unless no number has an
+    # exponent or 300 zeros in a row and the scale is at least 1e-7 (then none can be)
+    tiny = "0." + "0" * 299 + "1"
+    data = f"TILT=NONE\n1 -1 {multiplier} 1 2 1 2 0 0 0 1 1 0\n0\n0 90\n{tiny} 5\n".encode()
+    p = usdies.read_profile(data, format="ies")
+    scale = float(multiplier)
+    assert p.candela[1, 0] == 5 * scale
+    if flushed:
+        assert 0 < 1e-300 * scale < 2.2250738585072014e-308
+        assert p.candela[0, 0] == 0
+        assert "subnormal-candela" in {d.code for d in p.diagnostics}
+    else:
+        assert p.candela[0, 0] == 1e-300 * scale > 2.2250738585072014e-308
+        assert "subnormal-candela" not in {d.code for d in p.diagnostics}

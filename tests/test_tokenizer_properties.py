@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -90,3 +91,97 @@ def test_eulumdat_tokenizer_reads_every_number_exactly(case: tuple[bytes, np.nda
     p = usdies.read_profile(data, format="eulumdat")
     np.testing.assert_array_equal(p.candela[0], vals)   # 1000 lm: cd/klm x 1 = cd
     assert p.eulumdat is not None and p.eulumdat.light_output_ratio == 75.5
+
+
+
+# -- data of more than 256 KiB, read a block at a time (converted by np.fromstring where a block
+# is all numbers): each number as splitting the whole text and converting the tokens reads it
+def _large_ies(values: np.ndarray, sep: str = " ", eol: str = "\n", every: int = 9) -> bytes:
+    """A type C file of 2 vertical (0, 90) x len(values) / 2 horizontal angles (0 to 360)
+    holding `values`, written with `sep` between numbers and `eol` after every `every`."""
+    nh = values.size // 2
+    nums = ["1", "-1", "1", "2", str(nh), "1", "2", "0", "0", "0", "1", "1", "25", "0", "90"]
+    nums += [repr(float(x)) for x in np.linspace(0, 360.0, nh)]
+    nums += [repr(float(x)) for x in values]
+    lines = [sep.join(nums[i:i + every]) for i in range(0, len(nums), every)]
+    return ("IESNA:LM-63-2002" + eol + "[TEST] large" + eol + "TILT=NONE" + eol
+            + eol.join(lines) + eol).encode("ascii")
+
+
+def _at(data: bytes, token: bytes) -> tuple[int, int]:
+    """1-based (line, column) of the first `token` in `data` that blanks surround."""
+    off = data.index(b" " + token + b" ") + 1
+    return data.count(b"\n", 0, off) + 1, off - (data.rfind(b"\n", 0, off) + 1) + 1
+
+
+@pytest.mark.parametrize("sep, eol", [(" ", "\n"), ("\t", "\r\n"), (",", "\n"), (", ", "\r"),
+                                      ("   ", "\n\n")])
+def test_large_data_reads_every_number_exactly(sep: str, eol: str) -> None:
+    rng = np.random.default_rng(7)
+    # 0 to 17 decimals (repr's shortest digits beyond 12 or so)
+    values = np.array([round(x, int(d)) for x, d in zip(
+        rng.random(120_000) * 1e4, rng.integers(0, 18, 120_000), strict=True)])
+    data = _large_ies(values, sep, eol)
+    assert len(data) > 4 * 256 * 1024
+    p = usdies.read_profile(data, format="ies")
+    np.testing.assert_array_equal(p.candela, values.reshape(-1, 2))
+    np.testing.assert_array_equal(p.horizontal_angles,
+                                  [float(repr(float(x))) for x in np.linspace(0, 360.0, 60_000)])
+    assert not [d for d in p.diagnostics if d.severity is not usdies.Severity.INFO]
+
+
+def test_large_eulumdat_data_with_decimal_commas_reads_every_number_exactly() -> None:
+    rng = np.random.default_rng(8)
+    planes, gammas = 4000, np.linspace(0, 180, 37)
+    values = np.round(rng.random(planes * 37) * 500, 3)
+    lines = ["Large", "1", "0", str(planes), "0", "37", "5", "r", "n", "1", "f", "d",
+             "100", "0", "10", "50", "0", "0", "0", "0", "0", "100", "75,5", "1", "0", "1",
+             "1", "LED", "1000", "3000K", "80", "10,5"] + ["0,5"] * 10
+    for column in (np.arange(planes) * (360 / planes), gammas, values):
+        lines += [repr(float(x)).replace(".", ",") for x in column]
+    data = ("\r\n".join(lines) + "\r\n").encode("ascii")
+    assert len(data) > 4 * 256 * 1024
+    p = usdies.read_profile(data, format="eulumdat")
+    np.testing.assert_array_equal(p.candela, values.reshape(planes, 37))   # 1000 lm: cd/klm
+    np.testing.assert_array_equal(p.vertical_angles, gammas)
+
+
+@pytest.mark.parametrize("bad, message", [
+    (b"nan(1)", "expected a number, found 'nan\\(1\\)'"),  # np.fromstring reads NaN there
+    (b"1.5x", "expected a number, found '1.5x'"),
+    (b"inf", "expected a finite number, found 'inf'"),
+    (b"NaN", "expected a finite number, found 'NaN'"),
+], ids=["nan-parenthesis", "letters", "inf", "nan"])
+def test_a_bad_value_deep_in_large_data_is_reported_where_it_is(bad: bytes, message: str) \
+        -> None:
+    values = np.arange(120_000, dtype=float) % 977 + 0.5
+    data = _large_ies(values)
+    # the 100,000th candela value, in the fourth block of 256 KiB or later, becomes `bad`
+    target = b" %s " % repr(float(values[100_000])).encode()
+    cut = data.index(target, data.index(b"\n", len(data) * 3 // 4))
+    data = data[:cut] + b" " + bad + b" " + data[cut + len(target):]
+    with pytest.raises(usdies.ParseError, match=message) as e:
+        usdies.read_profile(data, format="ies")
+    assert (e.value.line, e.value.column) == _at(data, bad)
+
+
+def test_a_block_of_blanks_in_large_data_is_no_number() -> None:
+    # np.fromstring reads a text of blanks alone as [-1.0]: such a block must count as none
+    values = np.arange(120_000, dtype=float) % 977
+    data = _large_ies(values)
+    mid = data.index(b"\n", len(data) // 2)
+    data = data[:mid] + b" " * (3 * 256 * 1024) + data[mid:]
+    p = usdies.read_profile(data, format="ies")
+    np.testing.assert_array_equal(p.candela, values.reshape(-1, 2))
+
+
+def test_trailing_values_after_large_data_are_counted_and_located() -> None:
+    values = np.arange(120_000, dtype=float) % 977 + 0.5
+    data = _large_ies(values) + b"7 8 9 " * 100_000
+    p = usdies.read_profile(data, format="ies")
+    d = next(d for d in p.diagnostics if d.code == "trailing-data")
+    assert d.message == ("300000 token(s) after the candela values ignored (starting "
+                         "'7 8 9')")
+    off = data.index(b"\n7 8 9 ") + 1
+    assert (d.line, d.column) == (data.count(b"\n", 0, off) + 1, 1)
+    np.testing.assert_array_equal(p.candela, values.reshape(-1, 2))

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from functools import cached_property
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -43,6 +43,39 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
+_T = TypeVar("_T")
+
+
+def quick_init(cls: type[_T]) -> type[_T]:
+    """Give the frozen dataclass `cls` an ``__init__`` that stores each field straight into
+    the new instance's ``__dict__``, with the generated one's parameters, order and defaults.
+
+    The generated ``__init__`` of a frozen dataclass sets each field through
+    ``object.__setattr__``, a call per field: 3 microseconds for a profile's 20 fields, which
+    every file read pays (with its opening, multipliers and EULUMDAT header: some 10
+    microseconds a file, more than converting a small file's numbers). Storing them takes a
+    quarter of that. The instance is the same (frozen all the same: assignment still raises).
+    The code is made from the field names alone, as :mod:`dataclasses` makes its own; a class
+    with ``__post_init__``, fields left out of ``__init__`` or default factories keeps the
+    generated one."""
+    fs = fields(cls)  # type: ignore[arg-type]
+    names = [f.name for f in fs]
+    if hasattr(cls, "__post_init__") or "__slots__" in cls.__dict__ or {"self", "d"} & set(
+            names) or any(not f.init or f.default_factory is not MISSING for f in fs):
+        return cls
+    defaults = {f"_default_{f.name}": f.default for f in fs if f.default is not MISSING}
+    params = ", ".join(f.name if f.default is MISSING else f"{f.name}=_default_{f.name}"
+                       for f in fs)
+    body = "".join(f"    d[{name!r}] = {name}\n" for name in names)
+    namespace: dict[str, Any] = {}
+    exec(f"def __init__(self, {params}):\n    d = self.__dict__\n{body}", defaults, namespace)
+    init = namespace["__init__"]
+    generated = cls.__init__
+    init.__qualname__ = f"{cls.__qualname__}.__init__"
+    init.__module__ = cls.__module__
+    init.__annotations__ = dict(generated.__annotations__)
+    cls.__init__ = init  # type: ignore[method-assign]
+    return cls
 
 
 class PhotometricType(enum.Enum):
@@ -94,6 +127,7 @@ class Severity(enum.Enum):
     """Data the reader had to change or drop (e.g. negative candela set to zero)."""
 
 
+@quick_init
 @dataclass(frozen=True)
 class Diagnostic:
     """One deviation from the format found while reading a file."""
@@ -116,6 +150,7 @@ class Diagnostic:
         return f"{self.severity.value}[{self.code}]{' ' + where if where else ''}: {self.message}"
 
 
+@quick_init
 @dataclass(frozen=True)
 class LuminousOpening:
     """Size and shape of the luminous opening (LM-63-2019 table 1; EULUMDAT luminous area)."""
@@ -141,6 +176,7 @@ class LuminousOpening:
     """Width, length and height with the signs that encode the shape (LM-63), metres."""
 
 
+@quick_init
 @dataclass(frozen=True)
 class Tilt:
     """Lamp tilt data (IES ``TILT=INCLUDE`` or ``TILT=<file>``): output factor by tilt angle."""
@@ -161,6 +197,7 @@ class Tilt:
     __hash__ = None  # type: ignore[assignment]
 
 
+@quick_init
 @dataclass(frozen=True)
 class Multipliers:
     """The scale factors of the file, recorded as read, and the one applied to the candela."""
@@ -182,6 +219,7 @@ class Multipliers:
     """The product applied to the file's numbers to give `PhotometricProfile.candela`."""
 
 
+@quick_init
 @dataclass(frozen=True)
 class LampSet:
     """One EULUMDAT lamp set (lines 26a-26f)."""
@@ -200,6 +238,7 @@ class LampSet:
     """Wattage including ballast, watts."""
 
 
+@quick_init
 @dataclass(frozen=True)
 class EulumdatHeader:
     """The EULUMDAT header fields that have no IES counterpart in :class:`PhotometricProfile`."""
@@ -268,6 +307,7 @@ class EulumdatHeader:
     __hash__ = None  # type: ignore[assignment]
 
 
+@quick_init
 @dataclass(frozen=True)
 class PhotometricProfile:
     """A measured light distribution and its metadata, as read from one file.
@@ -384,28 +424,26 @@ def horizontal_symmetry(horiz: FloatArray, ptype: PhotometricType) -> Symmetry:
     """The symmetry that a set of stored horizontal angles implies (LM-63 rules)."""
     if horiz.size == 1:
         return Symmetry.ROTATIONAL if ptype is PhotometricType.C else Symmetry.PARTIAL
-    first, last = float(horiz[0]), float(horiz[-1])
-
-    def near(a: float, b: float) -> bool:
-        return abs(a - b) <= 1e-6
-
+    first, last = horiz.item(0), horiz.item(-1)
+    # the ends within 1e-6 degrees of the angles each symmetry needs
+    at0 = abs(first) <= 1e-6
     if ptype is PhotometricType.C:
-        if near(first, 0) and near(last, 90):
+        if at0 and abs(last - 90) <= 1e-6:
             return Symmetry.QUADRANT
-        if near(first, 0) and near(last, 180):
+        if at0 and abs(last - 180) <= 1e-6:
             return Symmetry.BILATERAL_0_180
-        if near(first, 90) and near(last, 270):
+        if abs(first - 90) <= 1e-6 and abs(last - 270) <= 1e-6:
             return Symmetry.BILATERAL_90_270
-        if near(first, 0) and near(last, 360):
+        if at0 and abs(last - 360) <= 1e-6:
             return Symmetry.NONE
-        if near(first, 0) and last > 180:
-            step = last - float(horiz[-2])
-            if near(last + step, 360) or (360 - last) <= step + 1e-6:
+        if at0 and last > 180:
+            step = last - horiz.item(-2)
+            if abs(last + step - 360) <= 1e-6 or (360 - last) <= step + 1e-6:
                 return Symmetry.NONE
         return Symmetry.PARTIAL
-    if near(first, -90) and near(last, 90):
+    if abs(first + 90) <= 1e-6 and abs(last - 90) <= 1e-6:
         return Symmetry.NONE
-    if near(first, 0) and near(last, 90):
+    if at0 and abs(last - 90) <= 1e-6:
         return Symmetry.LATERAL
     return Symmetry.PARTIAL
 
@@ -467,8 +505,7 @@ def readonly(a: npt.ArrayLike) -> FloatArray:
 
     A float64 ndarray is frozen in place, without a copy: pass only arrays nobody else writes.
     """
-    out = a if isinstance(a, np.ndarray) and a.dtype == np.float64 else np.array(
-        a, dtype=np.float64)
+    out = a if type(a) is np.ndarray and a.dtype.char == "d" else np.array(a, dtype=np.float64)
     out.setflags(write=False)
     return out
 

@@ -12,7 +12,9 @@ import functools
 import hashlib
 import math
 import os
+import re
 import stat
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import BinaryIO, NoReturn
@@ -21,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import LimitError, ParseError, UsdiesError
-from ..profile import Diagnostic, FloatArray, Severity, Tilt
+from ..profile import Diagnostic, FloatArray, Severity, Tilt, quick_init
 
 __all__ = [
     "MAX_ANGLES",
@@ -53,6 +55,7 @@ brightest searchlights reach about 4e10 cd; the limit keeps every integral, squa
 float32 attribute downstream far from overflow."""
 
 
+@quick_init
 @dataclass(frozen=True)
 class Source:
     """The raw content of a photometric file and where it came from."""
@@ -98,7 +101,19 @@ def load_source(source: SourceLike) -> Source:
     return Source(data, path)
 
 
+_OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_BINARY", 0) | getattr(os, "O_CLOEXEC", 0)
+
+
 def _read_path(path: str) -> bytes:
+    """The bytes of the regular file `path` (one more than the limit at most: load_source
+    refuses that many).
+
+    Looked at with stat before it is opened, so that a FIFO or a device is refused without
+    blocking on it; read with bare file-descriptor calls asking for the size stat gave (plus
+    one, then until the end: a file that grew since is read whole, up to the limit). Asking
+    for the limit instead had each read of a small file allocate (and give back) 64 MiB; the
+    buffered file object added its own fixed costs: a file of a few KB took 20 microseconds to
+    read instead of 3."""
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -116,10 +131,25 @@ def _read_path(path: str) -> bytes:
             path=path, code="file-too-large",
         )
     try:
-        with open(path, "rb") as fh:
-            return fh.read(MAX_FILE_BYTES + 1)
+        fd = os.open(path, _OPEN_FLAGS)
     except OSError as exc:
         raise UsdiesError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    try:
+        parts: list[bytes] = []
+        total = 0
+        ask = st.st_size + 1
+        while total <= MAX_FILE_BYTES:
+            chunk = os.read(fd, min(ask, MAX_FILE_BYTES + 1 - total))
+            if not chunk:
+                break
+            parts.append(chunk)
+            total += len(chunk)
+            ask = 1 << 16
+    except OSError as exc:
+        raise UsdiesError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    return parts[0] if len(parts) == 1 else b"".join(parts)
 
 
 class Reporter:
@@ -172,6 +202,10 @@ def normalise(src: Source, rep_path: str | None, strict: bool) -> tuple[bytes, l
     the INFO/WARNING diagnostics about what was changed (strict mode raises on the warnings).
     """
     data = src.data
+    if b"\x1a" not in data and b"\x00" not in data and data[:3] != b"\xef\xbb\xbf" \
+            and data[:2] not in (b"\xff\xfe", b"\xfe\xff"):
+        # the common case: nothing to say (a UTF-16 file has NUL bytes)
+        return (_line_ends(data) if b"\r" in data else data), []
     rep = Reporter(b"", rep_path, strict)
     if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
         try:
@@ -205,44 +239,95 @@ def normalise(src: Source, rep_path: str | None, strict: bool) -> tuple[bytes, l
                      line=stripped.count(b"\n") + 1)
         data = stripped
     if b"\r" in data:
-        crlf = data.count(b"\r\n")
-        if crlf == 0:
-            data = data.replace(b"\r", b"\n")       # CR only (old Mac): same length
-        elif crlf != data.count(b"\r"):
-            data = data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")   # mixed
-        # CRLF: left as it is, no copy; lines end in "\r", which every reader strips
+        data = _line_ends(data)
     return data, rep.diagnostics
+
+
+def _line_ends(data: bytes) -> bytes:
+    """`data`, which holds a CR, with LF or CRLF line ends only."""
+    if not _lone_cr(data):
+        return data  # CRLF: left as it is, no copy; lines end in "\r", which every reader strips
+    if b"\r\n" not in data:
+        return data.replace(b"\r", b"\n")       # CR only (old Mac): same length
+    return data.replace(b"\r\n", b"\n").replace(b"\r", b"\n")   # mixed
+
+
+def _lone_cr(data: bytes) -> bool:
+    """True when `data` holds a CR that no LF follows. On the bytes as numbers, a block at a
+    time: counting CRLF pairs and CRs took 60 microseconds for a file of 32 KB, this 7."""
+    if len(data) < 4096:
+        return data.count(b"\r\n") != data.count(b"\r")
+    view = np.frombuffer(data, dtype=np.uint8)
+    for lo in range(0, view.size, _BLOCK):
+        block = view[lo:lo + _BLOCK + 1]  # one byte more: what follows the block's last
+        cr = block[:-1] == 13
+        if (cr & (block[1:] != 10)).any():
+            return True
+    return bool(view[-1] == 13)
 
 
 SMALLEST_NORMAL = float(np.finfo(np.float64).tiny)
 """2.2e-308: intensities below it are subnormal floats, read as 0 (see flush_subnormal)."""
+_SUBNORMAL_BITS = np.uint64(0x000F_FFFF_FFFF_FFFF)
+_ONE = np.uint64(1)
+_BLOCK_VALUES = 1 << 16
+"""Values looked at per numpy call where a check needs a temporary array of 8 bytes a value:
+the temporary stays at 512 KB whatever the table."""
+# the ufunc reductions themselves: ndarray.max() and np.max() wrap them in Python, which costs
+# a microsecond a call on a small file's arrays
+reduce_max = np.maximum.reduce
+reduce_min = np.minimum.reduce
+
+
+def has_subnormal(cand: FloatArray) -> bool:
+    """True when `cand` holds a value > 0 under 2.2e-308 (a subnormal float).
+
+    For a C-contiguous array, on its bits: those of 0 < x < 2.2e-308 are 1 .. 2^52 - 1, so the
+    bits minus 1 (0 wraps round to the largest) have a minimum under 2^52 - 1 exactly when
+    there is one; negative values, with their sign bit, never do. A subtraction and a
+    minimum a block, where (cand > 0) & (cand < tiny) took three passes and two temporaries."""
+    if not cand.flags.c_contiguous or cand.dtype != np.float64:
+        return bool(((cand > 0) & (cand < SMALLEST_NORMAL)).any())
+    bits = cand.view(np.uint64)
+    if bits.size <= _BLOCK_VALUES:
+        return bool(reduce_min(bits - _ONE, axis=None) < _SUBNORMAL_BITS)
+    bits = bits.reshape(-1)
+    return any(reduce_min(bits[a:a + _BLOCK_VALUES] - _ONE) < _SUBNORMAL_BITS
+               for a in range(0, bits.size, _BLOCK_VALUES))
 
 
 def flush_subnormal(rep: Reporter, cand: FloatArray, offset_of: Callable[[int], int]) -> \
         FloatArray:
-    """`cand` with its subnormal values (> 0 but under 2.2e-308 cd) set to 0, and an INFO
-    diagnostic at the first (`offset_of` maps a flat index of `cand` to a byte offset).
-    Such values are no light at all, and they underflow to 0 in every integral, which then
-    leaves 0/0 wherever a result is normalised by its peak."""
-    sub = (cand > 0) & (cand < SMALLEST_NORMAL)
-    if not sub.any():
+    """`cand` with its subnormal values (> 0 but under 2.2e-308 cd) set to 0 (in place when it
+    is writeable), and an INFO diagnostic at the first (`offset_of` maps a flat index of
+    `cand` to a byte offset). Such values are no light at all, and they underflow to 0 in
+    every integral, which then leaves 0/0 wherever a result is normalised by its peak."""
+    if not cand.size or not has_subnormal(cand):
         return cand
+    sub = (cand > 0) & (cand < SMALLEST_NORMAL)
     k = int(np.argmax(sub.reshape(-1)))
     rep.note("subnormal-candela", Severity.INFO,
              f"{int(sub.sum())} intensity value(s) under {SMALLEST_NORMAL:.3g} cd (subnormal "
              "floats) read as 0", offset_of(k))
+    if cand.flags.writeable:  # the reader's own array (see finish_candela): set in place
+        cand[sub] = 0.0
+        return cand
     out: FloatArray = np.where(sub, 0.0, cand)
     return out
 
 
-def check_finite(rep: Reporter, values: FloatArray, tokens: Sequence[bytes], base: int,
+def check_finite(rep: Reporter, values: FloatArray, token: Callable[[int], bytes],
                  offset_of: Callable[[int], int]) -> None:
-    """Raise ParseError at the first NaN or infinity of `values`, the numbers of
-    ``tokens[base:]`` (`offset_of` maps an index into `tokens` to a byte offset)."""
-    if np.isfinite(values).all():
+    """Raise ParseError at the first NaN or infinity of `values` (`token` gives the text of
+    value k, `offset_of` its byte offset)."""
+    if values.size < _BLOCK_VALUES:
+        if np.isfinite(values).all():
+            return
+    elif all(np.isfinite(values[a:a + _BLOCK_VALUES]).all()
+             for a in range(0, values.size, _BLOCK_VALUES)):
         return
-    k = base + int(np.argmax(~np.isfinite(values)))
-    rep.fail(f"expected a finite number, found {describe_token(tokens[k])}", offset_of(k),
+    k = int(np.argmax(~np.isfinite(values)))
+    rep.fail(f"expected a finite number, found {describe_token(token(k))}", offset_of(k),
              code="not-finite")
 
 
@@ -259,18 +344,22 @@ class CandelaWords:
 
 
 def finish_candela(rep: Reporter, values: FloatArray, table: FloatArray, scale: float,
-                   words: CandelaWords, *, tokens: Sequence[bytes], base: int,
+                   words: CandelaWords, *, token: Callable[[int], bytes],
                    offset_of: Callable[[int], int], scale_name: Callable[[], str],
                    overflow: Callable[[], str], overflow_offset: Callable[[], int] | None = None,
                    overflow_line: int | None = None, tilt: Tilt | None = None,
-                   tilt_offset: int | None = None) -> FloatArray:
+                   tilt_offset: int | None = None,
+                   bounds: tuple[float, float] | None = None,
+                   plain: bool = False) -> FloatArray:
     """The candela table every reader ends with: `table` x `scale`, checked and cleaned alike.
 
-    `values` are the file's intensity values in file order (value k is token ``base + k`` of
-    `tokens`; `offset_of` maps a token index to a byte offset); `table` holds the same values
-    in the model's (horizontal, vertical) layout, its flat index k reported at token
-    ``base + k`` too. `scale` is the factor, candela per file unit (cd per cd for IES, cd per
-    cd/klm for EULUMDAT), that turns a value into candela. In order:
+    `values` are the file's intensity values in file order, finite (value k's text is
+    ``token(k)``, its byte offset ``offset_of(k)``); `table` holds the same values in the
+    model's (horizontal, vertical) layout, its flat index k reported at value k too. `scale`
+    is the factor, candela per file unit (cd per cd for IES, cd per cd/klm for EULUMDAT), that
+    turns a value into candela; `bounds`, when the caller has them, are the smallest and the
+    largest value; `plain` says that no value's text has an exponent or 300 zeros in a row
+    (see :func:`plain_numbers`). In order:
 
     1. a `scale` that overflowed (not finite): LimitError ``overflow()`` (at the byte offset
        ``overflow_offset()``, else at line `overflow_line`), whatever the values (0 x inf is
@@ -283,21 +372,28 @@ def finish_candela(rep: Reporter, values: FloatArray, table: FloatArray, scale: 
     4. scaled (a negative value that overflows becomes -inf, then 0); negative values set to
        0 with an ERROR ``negative-candela`` diagnostic "<n> negative <words.noun> value(s)
        set to 0" at the first;
-    5. subnormal values set to 0 (:func:`flush_subnormal`).
+    5. subnormal values set to 0 (:func:`flush_subnormal`); none are looked for when the
+       values are `plain` and `scale` is at least 1e-7: written without an exponent, a value
+       other than 0 needs 300 zeros to be under 1e-300, so a product is 0 or over 1e-307.
 
     Messages are made only when they are needed (`scale_name` and `overflow` are called then),
-    so the fast path pays nothing for them. Returns a C-contiguous array: `table` itself, not
-    a copy, when `scale` is 1 and there is nothing to clean.
+    and a table with no negative value is not searched for one, so the fast path pays a
+    minimum and a maximum for the checks. Returns a C-contiguous array: `table` itself,
+    scaled and cleaned in place, when it is C-contiguous and writeable (the reader's own
+    array: `values` may share its memory, and is not looked at once scaling begins), else a
+    new array.
     """
     if not math.isfinite(scale):  # each factor is finite: their product overflowed
         rep.fail(overflow(), None if overflow_offset is None else overflow_offset(),
                  line=overflow_line, code="too-large", limit=True)
-    k = int(np.argmax(values)) if scale >= 0 else int(np.argmin(values))
-    peak = float(values[k]) * scale  # a Python float: inf on overflow, never a warning
+    lo, hi = bounds if bounds is not None else (float(reduce_min(values)),
+                                                float(reduce_max(values)))
+    peak = (hi if scale >= 0 else lo) * scale  # a Python float: inf on overflow, never a warning
     if peak > MAX_CANDELA:
-        rep.fail(f"{words.value} {describe_token(tokens[base + k])}{words.unit} x "
+        k = int(np.argmax(values)) if scale >= 0 else int(np.argmin(values))
+        rep.fail(f"{words.value} {describe_token(token(k))}{words.unit} x "
                  f"{scale_name()} is {peak:g} cd, more than the limit of {MAX_CANDELA:g} cd",
-                 offset_of(base + k), code="too-large", limit=True)
+                 offset_of(k), code="too-large", limit=True)
     if tilt is not None and tilt.factors.size and peak > 0:
         top = float(tilt.factors.max())
         if peak * top > MAX_CANDELA:
@@ -306,21 +402,45 @@ def finish_candela(rep: Reporter, values: FloatArray, table: FloatArray, scale: 
             rep.fail(f"TILT factor {top:g} ({where}) x peak intensity {peak:g} cd is more "
                      f"than the limit of {MAX_CANDELA:g} cd", tilt_offset, code="too-large",
                      limit=True)
+    # the reader's own array, C-contiguous: scaled and cleaned where it is (a table of 10
+    # million values is 80 MB: a scaled copy, a cleaned one would each be 80 MB more)
+    own = table.flags.c_contiguous and table.flags.writeable
     if scale != 1.0:
-        if -1.0 <= scale <= 1.0:  # |value x scale| <= |value|: nothing can overflow
-            cand: FloatArray = table * scale
+        cand: FloatArray = table if own else np.empty(table.shape)
+        # |value x scale| <= |value|, or no value below 0 (the peak, checked above, is the
+        # largest product): nothing can overflow
+        if -1.0 <= scale <= 1.0 or (lo >= 0 and scale > 0):
+            np.multiply(table, scale, out=cand)
         else:
             with np.errstate(over="ignore"):  # only negative values can overflow: 0 below
-                cand = table * scale
+                np.multiply(table, scale, out=cand)
     else:
         cand = table if table.flags.c_contiguous else np.ascontiguousarray(table)
-    if (cand < 0).any():
+    # no value below 0 and a scale >= 0: no product is below 0 (-0.0 is not), nothing to find
+    if (lo < 0 or scale < 0) and (cand < 0).any():
         k = int(np.argmax(cand.reshape(-1) < 0))
         rep.note("negative-candela", Severity.ERROR,
                  f"{int((cand < 0).sum())} negative {words.noun} value(s) set to 0",
-                 offset_of(base + k))
-        cand = np.maximum(cand, 0.0)
-    return flush_subnormal(rep, cand, lambda k: offset_of(base + k))
+                 offset_of(k))
+        if cand.flags.writeable:
+            np.maximum(cand, 0.0, out=cand)
+        else:
+            cand = np.maximum(cand, 0.0)
+    if plain and scale >= 1e-7:
+        return cand
+    return flush_subnormal(rep, cand, offset_of)
+
+
+_ZEROS = b"0" * 300
+
+
+def plain_numbers(data: bytes, start: int) -> bool:
+    """True when no number in ``data[start:]`` (a file's numeric data, up to 64 KiB) can be
+    under 1e-300 unless it is 0: no exponent (no e or E anywhere) and no 300 zeros in a row.
+    Three scans at C speed, where looking for subnormal values among the numbers takes three
+    numpy calls."""
+    return len(data) - start <= 1 << 16 and data.find(b"e", start) < 0 and \
+        data.find(b"E", start) < 0 and data.find(_ZEROS, start) < 0
 
 
 ANGLE_EPS = 1e-6
@@ -328,15 +448,25 @@ ANGLE_EPS = 1e-6
 the same tolerance); integrals would divide by such steps (5e-324 is 0 in radians)."""
 
 
+def angles_ok(angles: FloatArray, lo: float, hi: float) -> bool:
+    """True when `angles` (degrees, at least one) increase by more than ANGLE_EPS and lie in
+    lo..hi (so are finite): the fast path of :func:`check_angles`, one subtraction and one
+    minimum. False for anything else, NaN included; check_angles then says what is wrong."""
+    n = angles.size
+    if not (lo - ANGLE_EPS <= angles.item(0) and angles.item(n - 1) <= hi + ANGLE_EPS):
+        return False  # NaN compares false too
+    # increasing, so the ends bound every angle
+    return n == 1 or float(reduce_min(angles[1:] - angles[:-1])) > ANGLE_EPS
+
+
 def check_angles(rep: Reporter, angles: FloatArray, plural: str, lo: float, hi: float,
                  offset_of: Callable[[int], int], suffix: str = "") -> None:
     """Raise ParseError unless `angles` increase by more than ANGLE_EPS and lie in lo..hi
     degrees; `plural` names them ("vertical angles"), `offset_of` maps an index to a byte
     offset, `suffix` ends the out-of-range message (" for type C")."""
+    if angles_ok(angles, lo, hi):
+        return
     d = np.diff(angles)
-    if lo - ANGLE_EPS <= angles[0] and angles[-1] <= hi + ANGLE_EPS and bool(
-            (d > ANGLE_EPS).all()):
-        return  # the fast path: increasing, so the ends bound every angle
     if (d <= ANGLE_EPS).any():
         k = int(np.argmax(d <= ANGLE_EPS)) + 1
         if (d == 0).all():
@@ -435,6 +565,219 @@ def nth_token(data: bytes, start: int, k: int, separators: bytes = BLANKS) -> in
         seen += n
         previous_blank = bool(blank[-1])
     return None
+
+
+@functools.lru_cache(maxsize=8)
+def _separator_re(separators: bytes) -> re.Pattern[bytes]:
+    return re.compile(b"[" + b"".join(re.escape(bytes([c])) for c in separators) + b"]")
+
+
+def token_at(data: bytes, offset: int, separators: bytes = BLANKS) -> bytes:
+    """The token that starts at byte `offset` of `data` (for messages)."""
+    m = _separator_re(separators).search(data, offset)
+    return data[offset:len(data) if m is None else m.start()]
+
+
+class TooFewTokens(Exception):
+    """Fewer tokens are left than :meth:`Tokens.floats` was asked for."""
+
+    def __init__(self, have: int) -> None:
+        super().__init__(have)
+        self.have = have
+        """How many tokens were left (a count)."""
+
+
+class NotANumber(Exception):
+    """A token that :meth:`Tokens.floats` was to convert is not a number."""
+
+    def __init__(self, index: int) -> None:
+        super().__init__(index)
+        self.index = index
+        """The token's index, counted from the stream's start (0-based)."""
+
+
+_TOKEN_BLOCK = 1 << 18
+"""How many bytes of numeric data :class:`Tokens` takes at a time (a large file's blocks):
+their numbers (and, for a block that must be split, its tokens) are what is held besides
+the values read."""
+_SPLIT_WHOLE = 1 << 18
+"""Numeric data up to 256 KiB is split into tokens at once: below some 50,000 values that and
+converting the tokens in one numpy call is the fastest there is (np.fromstring is 5 % slower
+there, 10 to 40 % faster above)."""
+_FIRST_BLOCK = 1 << 16
+"""The first block of a large file is split in 64 KiB: the few tokens read one by one (the
+IES luminaire records, the TILT records) are in it, the rest goes by whole blocks."""
+
+
+class Tokens:
+    """The tokens of ``data[start:]`` in order, a block at a time.
+
+    A token is a run of bytes that are not `separators` (the blanks, and for IES the comma); a
+    comma in a block becomes `comma` first (a blank where commas separate values, a point
+    where they are decimal commas), as replacing them in the whole text and splitting it
+    would. Token k (0-based, counted from `start`) is at the byte offset
+    ``nth_token(data, start, k, separators)``.
+
+    Data of up to 256 KiB (nearly every real file) is split into tokens at once, and numbers
+    are converted from them: below some 50,000 values, splitting and converting the tokens in
+    one numpy call is the fastest there is. Larger data go by blocks of 256 KiB (the first of
+    64 KiB, split: the few tokens taken one by one are there): a block that holds
+    nothing but finite numbers, all of them wanted, is converted straight from its bytes by
+    ``np.fromstring`` (15 % faster, and no token objects, some 50 bytes each, are made at
+    all); any other block (a bad token, NaN, the end of the numbers wanted, trailing data) is
+    split into tokens and converted from them, which says exactly what is wrong. So 10 million
+    numbers read into their 80 MB of float64 and 4 MB more, where splitting the whole text
+    made 500 MB of tokens first.
+    """
+
+    __slots__ = ("_buf", "_k", "_pos", "comma", "data", "separators", "start", "taken")
+
+    def __init__(self, data: bytes, start: int, separators: bytes, comma: bytes) -> None:
+        self.data = data
+        self.start = start
+        self.separators = separators
+        self.comma = comma
+        self.taken = 0
+        """Tokens consumed so far: the index of the next one."""
+        self._k = 0  # _buf[_k:] are the tokens split and not consumed yet
+        if len(data) - start <= _SPLIT_WHOLE:  # all of it one block: split it now
+            chunk = data[start:]
+            if b"," in chunk:
+                chunk = chunk.replace(b",", comma)
+            self._buf = chunk.split()
+            self._pos = len(data)  # where the bytes not split yet begin
+        else:
+            self._buf = []
+            self._pos = start
+
+    def _block(self) -> tuple[bytes, int]:
+        """The next block of the bytes not split yet, commas replaced, and where it ends (it
+        ends at a separator: no token is cut in two)."""
+        data, pos = self.data, self._pos
+        end = len(data)
+        hi = pos + (_FIRST_BLOCK if pos == self.start else _TOKEN_BLOCK)
+        if hi < end:
+            m = _separator_re(self.separators).search(data, hi)
+            hi = end if m is None else m.start()
+        else:
+            hi = end
+        chunk = data[pos:hi]
+        if b"," in chunk:
+            chunk = chunk.replace(b",", self.comma)
+        return chunk, hi
+
+    def _fill(self) -> bool:
+        """Split the next block onto the tokens not consumed yet; False at the end."""
+        if self._pos >= len(self.data):
+            return False
+        chunk, self._pos = self._block()
+        tokens = chunk.split()
+        self._buf = self._buf[self._k:] + tokens if self._k < len(self._buf) else tokens
+        self._k = 0
+        return True
+
+    def _block_numbers(self, most: int) -> FloatArray | None:
+        """The numbers of the next block, converted straight from its bytes, consumed: when
+        the tokens split so far are all consumed and the block holds nothing but finite
+        numbers, at most `most` of them. None otherwise, with nothing consumed.
+
+        ``np.fromstring(text, sep=" ")`` reads what float() reads, as Python's own strtod
+        does (what it reads beyond that, "nan(...)", is not finite), and it succeeds only
+        when every run of blanks separates two numbers that it read whole: then it made one
+        number of each token. A block of blanks alone it would read as [-1.0]: such a block
+        is no numbers, consumed."""
+        if self._k < len(self._buf) or self._pos >= len(self.data):
+            return None
+        chunk, hi = self._block()
+        if not chunk or chunk.isspace():
+            self._pos = hi
+            return np.empty(0)
+        try:
+            with warnings.catch_warnings():  # numpy < 2.3 warns, then returns what it read
+                warnings.simplefilter("error", DeprecationWarning)
+                values = np.fromstring(chunk, dtype=np.float64, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+        if values.size > most or not np.isfinite(values).all():
+            return None
+        self._pos = hi
+        return values
+
+    def take(self, n: int) -> list[bytes]:
+        """The next `n` tokens (fewer at the end of the data), consumed."""
+        if len(self._buf) - self._k < n:
+            while len(self._buf) - self._k < n and self._fill():
+                pass
+        k = self._k
+        out = self._buf[k:k + n]
+        self._k = k + len(out)
+        self.taken += len(out)
+        return out
+
+    def count_rest(self) -> int:
+        """How many tokens are left (a count); consumes them, a block at a time."""
+        count = len(self._buf) - self._k
+        self._buf, self._k = [], 0
+        while self._fill():
+            count += len(self._buf)
+            self._buf = []
+        self.taken += count
+        return count
+
+    def floats(self, n: int) -> FloatArray:
+        """The next `n` tokens as float64 (as ``np.array(tokens, dtype=np.float64)`` converts
+        them), consumed.
+
+        Raises:
+            TooFewTokens: fewer than `n` tokens are left (checked first, as when every
+                token was split before any was converted); the stream is then consumed.
+            NotANumber: a token is not a number (the first of them).
+        """
+        buf, k = self._buf, self._k
+        if len(buf) - k >= n:  # the common case: all of them in the block split already
+            chunk = buf[k:k + n] if k or n < len(buf) else buf
+            try:
+                out: FloatArray = np.array(chunk, dtype=np.float64)
+            except ValueError:
+                self._not_a_number(chunk, 0, n)
+            self._k = k + n
+            self.taken += n
+            return out
+        # n tokens take at least 2n - 1 bytes: a count the data cannot hold allocates nothing
+        if len(buf) - k + (len(self.data) - self._pos + 1) // 2 < n:
+            raise TooFewTokens(self.count_rest())
+        out = np.empty(n, dtype=np.float64)
+        done = 0
+        while done < n:
+            block = self._block_numbers(n - done)
+            if block is not None:
+                out[done:done + block.size] = block
+                self.taken += block.size
+                done += block.size
+                continue
+            if self._k >= len(self._buf) and not self._fill():
+                raise TooFewTokens(done)
+            buf, k = self._buf, self._k
+            m = min(n - done, len(buf) - k)
+            chunk = buf[k:k + m] if k or m < len(buf) else buf
+            try:
+                out[done:done + m] = np.array(chunk, dtype=np.float64)
+            except ValueError:
+                self._not_a_number(chunk, done, n)
+            self._k = k + m
+            self.taken += m
+            done += m
+        return out
+
+    def _not_a_number(self, chunk: list[bytes], done: int, n: int) -> NoReturn:
+        """Raise for `chunk`, the next tokens (the `done` before them converted already)."""
+        j = first_non_number(chunk, 0, len(chunk))
+        assert j is not None, "numpy refused a token that float() reads"
+        first = self.taken
+        have = done + self.count_rest()
+        if have < n:
+            raise TooFewTokens(have)
+        raise NotANumber(first + j)
 
 
 def describe_token(token: bytes) -> str:

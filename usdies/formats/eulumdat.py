@@ -13,8 +13,9 @@ requires are stored (see :class:`usdies.profile.Symmetry`).
 from __future__ import annotations
 
 import math
+import operator
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -37,23 +38,30 @@ from ..profile import (
 )
 from ._common import (
     ANGLE_EPS,
+    BLANKS,
     MAX_ANGLES,
     MAX_LINE_CHARS,
     MAX_VALUES,
     CandelaWords,
+    NotANumber,
     Reporter,
     Source,
+    Tokens,
+    TooFewTokens,
+    angles_ok,
     check_angles,
     check_finite,
     decode_line,
     describe_token,
     empty_message,
     finish_candela,
-    first_non_number,
     load_source,
     normalise,
     nth_token,
-    to_floats,
+    plain_numbers,
+    reduce_max,
+    reduce_min,
+    token_at,
 )
 
 __all__ = ["read_eulumdat", "sniff_eulumdat", "write_ldt"]
@@ -64,7 +72,7 @@ _WORDS = CandelaWords(value="intensity", unit=" cd/klm", noun="intensity")
 
 def sniff_eulumdat(head: bytes) -> bool:
     """True when the first bytes look like EULUMDAT: lines 2-7 are small numbers."""
-    lines = head.replace(b"\r\n", b"\n").replace(b"\r", b"\n").split(b"\n")
+    lines = head.replace(b"\r\n", b"\n").replace(b"\r", b"\n").split(b"\n", 8)
     if len(lines) < 8:
         return False
     try:
@@ -96,8 +104,7 @@ class _Reader:
         self.data = data
         self.rep = rep
         # the 26 fixed header lines; the rest is split once the lamp-set count is known
-        self.lines = data.split(b"\n", 26)
-        self.rest = self.lines.pop() if len(self.lines) > 26 else b""
+        self.lines, self.rest_at = _first_lines(data, 0, 26)
         self.lineno = 0  # lines consumed so far
 
     def _line(self, what: str) -> bytes:
@@ -160,7 +167,10 @@ class _Reader:
                       code="not-a-number")
 
     def _int(self, what: str, lo: int | None = None, hi: int | None = None) -> int:
-        v = self._float(what)
+        return self._whole(self._float(what), what, lo, hi)
+
+    def _whole(self, v: float, what: str, lo: int | None = None, hi: int | None = None) -> int:
+        """`v`, the number on the line just read, as a whole number (within 1e-9), in lo..hi."""
         if not v.is_integer():
             if abs(v - round(v)) < 1e-9:
                 v = round(v)
@@ -178,13 +188,68 @@ class _Reader:
 
     def read(self) -> PhotometricProfile:
         rep = self.rep
-        if not self.data.strip():
+        if not self.data or self.data.isspace():  # as not data.strip(), without a copy
             rep.fail(empty_message(self.src, "a EULUMDAT header"), line=1, code="empty")
         nlines = len(self.lines) - (0 if self.lines[-1].strip() else 1)
         if nlines < 26:
             rep.fail(f"file has {nlines} line(s); a EULUMDAT file has at least 42 (26 header "
                      "lines, a lamp set, 10 direct ratios, the angles and intensities)",
                      line=nlines, code="truncated")
+        head = self._fixed_lines()
+        nsets = head[-1]
+        more, self.rest_at = _first_lines(self.data, self.rest_at, 6 * nsets + 10)
+        self.lines += more
+        if nsets == 0:
+            rep.note("no-lamp-sets", Severity.WARNING,
+                     "number of lamp sets is 0; the intensities are read as candela",
+                     line=self.lineno)
+        sets, ratios = self._lamp_sets(nsets)
+        (company, ityp, isym, mc, mc_line, dc, ng, ng_line, dg, report, name, number, file_name,
+         date_user, luminaire, area, heights, dff, lor, conv, conv_line, mtilt, _) = head
+        # positional (the names are _Header's fields, in order): built once a file
+        return self._data(_Header(
+            company, ityp, isym, mc, mc_line, dc, ng, ng_line, dg, report, name, number,
+            file_name, date_user, luminaire, area, heights, dff, lor, conv, conv_line, mtilt,
+            tuple(sets), ratios))
+
+    def _fixed_lines(self) -> _Fixed:
+        """Lines 1 to 26: (company, Ityp, Isym, Mc, Mc's line, Dc, Ng, Ng's line, Dg, the
+        five text lines, the luminaire's three sizes, the luminous area's two, its four
+        heights, DFF, LORL, the conversion factor, its line, the tilt, the lamp-set count).
+
+        Where every number on them is one a plain float() reads (a decimal comma as a point)
+        and finite, and no text line is too long, they are converted in one go and only the
+        whole-number and range checks remain (in line order, as read one by one: the same
+        diagnostics); otherwise line by line, each problem said where it is."""
+        lines = self.lines
+        if len(lines) == 26:
+            nums = _plain_numbers(_FIXED_NUMBERS(lines))
+            texts = _FIXED_TEXTS(lines)
+            if nums is not None and max(map(len, texts)) <= MAX_LINE_CHARS:
+                company, report, name, number, file_name, date_user = _decode_all(texts)
+                rep = self.rep
+                self.lineno = 2
+                ityp = self._whole(nums[0], "the type indicator Ityp (0-3)")
+                if not 0 <= ityp <= 3:
+                    rep.note("bad-type-indicator", Severity.WARNING,
+                             f"type indicator Ityp must be 0 to 3, found {ityp}", line=2)
+                self.lineno = 3
+                isym = self._whole(nums[1], "the symmetry indicator Isym (0-4)")
+                if not 0 <= isym <= 4:
+                    rep.fail(f"symmetry indicator Isym must be 0 to 4, found {isym}", line=3,
+                             code="bad-symmetry")
+                self.lineno = 4
+                mc = self._whole(nums[2], "the number of C planes Mc", 1, MAX_ANGLES)
+                self.lineno = 6
+                ng = self._whole(nums[4], "the number of intensities per C plane Ng", 1,
+                                 MAX_ANGLES)
+                self.lineno = 26
+                nsets = self._whole(nums[19], "the number of lamp sets n", 0, _MAX_LAMP_SETS)
+                return (company, ityp, isym, mc, 4, nums[3], ng, 6, nums[5], report, name,
+                        number, file_name, date_user, (nums[6], nums[7], nums[8]),
+                        (nums[9], nums[10]), (nums[11], nums[12], nums[13], nums[14]),
+                        nums[15], nums[16], nums[17], 24, nums[18], nsets)
+        rep = self.rep
         company = self._text("the company identification")
         ityp = self._int("the type indicator Ityp (0-3)")
         if not 0 <= ityp <= 3:
@@ -220,32 +285,47 @@ class _Reader:
         conv_line = self.lineno
         mtilt = self._float("the tilt of the luminaire during measurement (degrees)")
         nsets = self._int("the number of lamp sets n", 0, _MAX_LAMP_SETS)
-        more = self.rest.split(b"\n", 6 * nsets + 10)
-        self.rest = more.pop() if len(more) > 6 * nsets + 10 else b""
-        self.lines += more
-        if nsets == 0:
-            rep.note("no-lamp-sets", Severity.WARNING,
-                     "number of lamp sets is 0; the intensities are read as candela",
-                     line=self.lineno)
-        sets: list[LampSet] = []
+        return (company, ityp, isym, mc, mc_line, dc, ng, ng_line, dg, report, name, number,
+                file_name, date_user, luminaire, area, heights, dff, lor, conv, conv_line, mtilt,
+                nsets)
+
+    def _lamp_sets(self, nsets: int) -> tuple[list[LampSet], tuple[float, ...]]:
+        """The `nsets` lamp sets (six lines each) and the ten direct ratios after line 26:
+        in one go where every number is plain and finite and no text line too long (the lamp
+        counts' whole-number checks remain, set by set), else line by line."""
+        lines = self.lines
+        count = 6 * nsets + 10
+        if len(lines) == 26 + count:
+            end = 26 + 6 * nsets  # the lamp sets' lines end here, the ratios' begin
+            nums = _plain_numbers([lines[i + k] for i in range(26, end, 6) for k in (0, 2, 5)]
+                                  + lines[end:])
+            texts = [lines[i + k] for i in range(26, end, 6) for k in (1, 3, 4)]
+            if nums is not None and (not texts or max(map(len, texts)) <= MAX_LINE_CHARS):
+                words = _decode_all(texts)
+                sets: list[LampSet] = []
+                for i in range(nsets):
+                    self.set_no = i + 1
+                    self.lineno = 27 + 6 * i
+                    n = self._whole(nums[3 * i], "the number of lamps of lamp set {set}")
+                    sets.append(LampSet(n, words[3 * i], nums[3 * i + 1], words[3 * i + 1],
+                                        words[3 * i + 2], nums[3 * i + 2]))
+                self.lineno = 26 + count
+                return sets, tuple(nums[3 * nsets:])
+        sets = []
         for i in range(nsets):
             self.set_no = i + 1
-            count = self._int("the number of lamps of lamp set {set}")
+            n = self._int("the number of lamps of lamp set {set}")
             ltype = self._text("the type of lamps of lamp set {set}")
             flux = self._float("the total luminous flux of lamp set {set} (lm)")
             colour = self._text("the colour temperature of lamp set {set}")
             cri = self._text("the colour rendering index of lamp set {set}")
             watts = self._float("the wattage of lamp set {set} (W)")
-            sets.append(LampSet(count, ltype, flux, colour, cri, watts))
+            sets.append(LampSet(n, ltype, flux, colour, cri, watts))
         f = self._float
         what = "a direct ratio (line {line})"
         ratios = (f(what), f(what), f(what), f(what), f(what), f(what), f(what), f(what),
                   f(what), f(what))
-        # positional (the names are _Header's fields, in order): built once a file
-        return self._data(_Header(
-            company, ityp, isym, mc, mc_line, dc, ng, ng_line, dg, report, name, number,
-            file_name, date_user, luminaire, area, heights, dff, lor, conv, conv_line, mtilt,
-            tuple(sets), ratios))
+        return sets, ratios
 
     def _data(self, h: _Header) -> PhotometricProfile:
         """The angles and intensities after the header: checked, expanded by the symmetry
@@ -262,38 +342,49 @@ class _Reader:
         if stored * ng > MAX_VALUES:
             rep.fail(f"{stored} C planes x {ng} gamma angles is more than the limit of "
                      f"{MAX_VALUES} values", line=h.mc_line, code="too-large", limit=True)
-        body = self.rest
-        start = len(self.data) - len(body)
+        start = self.rest_at
         start_line = self.lineno + 1
         needed = mc + ng + stored * ng
-        # split off exactly the values the header declares: what follows stays one chunk
-        tokens = (body.replace(b",", b".") if b"," in body else body).split(None, needed)
-        trailing = tokens.pop() if len(tokens) > needed else b""
-        if len(tokens) < needed:
+        toks = Tokens(self.data, start, BLANKS, b".")
+        try:
+            values = toks.floats(needed)
+        except TooFewTokens as short:
             rep.fail(f"expected {mc} C angles, {ng} gamma angles and {stored} x {ng} intensities "
                      f"(Mc on line {h.mc_line}, Ng on line {h.ng_line}, Isym {isym}) from line "
-                     f"{start_line} on, found {len(tokens)} values before the end of the file",
+                     f"{start_line} on, found {short.have} values before the end of the file",
                      line=self.data.count(b"\n") + (0 if self.data.endswith(b"\n") else 1),
                      code="truncated")
+        except NotANumber as bad:
+            rep.fail(f"expected a number, found {describe_token(self._token(start, bad.index))}",
+                     self._token_offset(start, bad.index), code="not-a-number")
+        trailing = len(toks.take(1))
+        if trailing:
+            trailing += toks.count_rest()
 
         def offset_of(k: int) -> int:
             return self._token_offset(start, k)
 
-        values = to_floats(tokens)
-        if values is None:
-            self._bad(tokens, needed, start)
-            raise AssertionError("unreachable")
-        check_finite(rep, values, tokens, 0, offset_of)
-        if trailing:
-            rep.note("trailing-data", Severity.WARNING,
-                     f"{len(trailing.split())} value(s) after the intensities ignored",
-                     len(self.data) - len(trailing))
+        def token(k: int) -> bytes:
+            return self._token(start, k)
+
         c_all = values[:mc]
         gamma = values[mc:mc + ng]
-        check_angles(rep, c_all, "C angles", 0.0, 360.0, offset_of)
-        check_angles(rep, gamma, "gamma angles", 0.0, 180.0, lambda k: offset_of(mc + k))
-        horiz, table, sym = _expand_planes(rep, h, stored, c_all,
-                                           values[mc + ng:].reshape(stored, ng), offset_of)
+        raw_cd = values[mc + ng:]
+        lo, hi = float(reduce_min(raw_cd)), float(reduce_max(raw_cd))
+        # finite, increasing angles in range: none of the checks below would speak
+        fast = math.isfinite(lo) and math.isfinite(hi) and angles_ok(c_all, 0.0, 360.0) \
+            and angles_ok(gamma, 0.0, 180.0)
+        if not fast:
+            check_finite(rep, values, token, offset_of)
+        if trailing:
+            rep.note("trailing-data", Severity.WARNING,
+                     f"{trailing} value(s) after the intensities ignored",
+                     offset_of(needed))
+        if not fast:
+            check_angles(rep, c_all, "C angles", 0.0, 360.0, offset_of)
+            check_angles(rep, gamma, "gamma angles", 0.0, 180.0, lambda k: offset_of(mc + k))
+        horiz, table, sym = _expand_planes(rep, h, stored, c_all, raw_cd.reshape(stored, ng),
+                                           offset_of)
         flux, factor = _cd_per_klm(rep, h)
         flux_scale = flux / 1000.0
         scale = flux_scale * factor
@@ -304,11 +395,11 @@ class _Reader:
             return f"{what} x the conversion factor {factor:g} (line {h.conv_line})"
 
         cand = finish_candela(
-            rep, values[mc + ng:], table, scale, _WORDS, tokens=tokens, base=mc + ng,
-            offset_of=offset_of, scale_name=scale_name,
+            rep, raw_cd, table, scale, _WORDS, token=lambda k: token(mc + ng + k),
+            offset_of=lambda k: offset_of(mc + ng + k), scale_name=scale_name,
             overflow=lambda: f"the first lamp set's flux {flux:g} lm (line 29) / 1000 x the "
                              f"conversion factor {factor:g} overflows",
-            overflow_line=h.conv_line)
+            overflow_line=h.conv_line, bounds=(lo, hi), plain=plain_numbers(self.data, start))
         first = h.sets[0] if h.sets else None
         # A negative lamp count marks absolute photometry: the flux is then the luminaire's.
         absolute = first is not None and first.count < 0
@@ -345,11 +436,66 @@ class _Reader:
         off = nth_token(self.data, start, k)
         return max(0, len(self.data) - 1) if off is None else off
 
-    def _bad(self, tokens: list[bytes], needed: int, start: int) -> None:
-        k = first_non_number(tokens, 0, needed)
-        if k is not None:
-            self.rep.fail(f"expected a number, found {describe_token(tokens[k])}",
-                          self._token_offset(start, k), code="not-a-number")
+    def _token(self, start: int, k: int) -> bytes:
+        """The text of token k of the data from `start`, decimal commas as points (only for
+        messages)."""
+        off = nth_token(self.data, start, k)
+        return b"" if off is None else token_at(self.data, off).replace(b",", b".")
+
+
+_Fixed = tuple[str, int, int, int, int, float, int, int, float, str, str, str, str, str,
+               tuple[float, float, float], tuple[float, float],
+               tuple[float, float, float, float], float, float, float, int, float, int]
+"""What :meth:`_Reader._fixed_lines` reads: _Header's fields up to the lamp sets, then the
+lamp-set count."""
+_FIXED_NUMBERS = operator.itemgetter(1, 2, 3, 4, 5, 6, *range(12, 26))
+"""Lines 2 to 7 and 13 to 26 of the fixed header (0-based 1..6, 12..25): its numbers."""
+_FIXED_TEXTS = operator.itemgetter(0, 7, 8, 9, 10, 11)
+"""Lines 1 and 8 to 12 of the fixed header: its texts."""
+
+
+def _plain_numbers(lines: Sequence[bytes]) -> list[float] | None:
+    """The numbers on `lines` when float() reads each line as it is, or each with its decimal
+    comma as a point, and all are finite; else None (some line needs a closer look: _float
+    says what is wrong, or warns about more text after a number)."""
+    try:
+        nums = list(map(float, lines))
+    except ValueError:
+        try:
+            nums = [float(x.replace(b",", b".")) for x in lines]
+        except ValueError:
+            return None
+    return nums if math.isfinite(sum(nums)) else None
+
+
+def _decode_all(lines: Sequence[bytes]) -> list[str]:
+    """Each of `lines` decoded as :func:`decode_line` does, and stripped."""
+    try:
+        return [x.decode().strip() for x in lines]
+    except UnicodeDecodeError:
+        return [decode_line(x).strip() for x in lines]
+
+
+def _first_lines(data: bytes, start: int, count: int) -> tuple[list[bytes], int]:
+    """The first `count` lines of ``data[start:]`` (every piece of it, the last one possibly
+    empty, when it has fewer line ends: as ``data[start:].split(b"\\n", count)`` gives them
+    without its last piece, the rest) and the byte offset where the rest starts (len(data)
+    when there is none). The rest, most of a large file, is never copied: the lines are split
+    from a prefix of 64 KiB, which holds them but in files with lines of kilobytes."""
+    head = data[start:start + 65536]
+    pieces = head.split(b"\n", count)
+    if len(pieces) > count:
+        rest_at = start + len(head) - len(pieces.pop())
+        return pieces, rest_at
+    if start + len(head) >= len(data):
+        return pieces, len(data)
+    end = start  # longer lines than the prefix holds: find their ends one by one
+    for _ in range(count):
+        end = data.find(b"\n", end)
+        if end < 0:
+            return data[start:].split(b"\n"), len(data)
+        end += 1
+    return data[start:end - 1].split(b"\n"), end
 
 
 class _Header(NamedTuple):

@@ -12,8 +12,12 @@ and 2002, the file generation type in 2019, which is recorded and never multipli
 
 from __future__ import annotations
 
+import functools
+import math
 import os
 import re
+from collections.abc import Iterator
+from typing import NoReturn
 
 import numpy as np
 
@@ -39,8 +43,12 @@ from ._common import (
     MAX_LINE_CHARS,
     MAX_VALUES,
     CandelaWords,
+    NotANumber,
     Reporter,
     Source,
+    Tokens,
+    TooFewTokens,
+    angles_ok,
     check_angles,
     check_finite,
     decode_line,
@@ -51,7 +59,10 @@ from ._common import (
     load_source,
     normalise,
     nth_token,
-    to_floats,
+    plain_numbers,
+    reduce_max,
+    reduce_min,
+    token_at,
 )
 
 __all__ = ["read_ies", "sniff_ies", "write_ies"]
@@ -63,19 +74,31 @@ _VERSION_RE = re.compile(
 # Python instead), and one way only to match a number (``\d+\.?\d*`` splits "10" two ways,
 # exponential in the numbers on a line that finally fails to match).
 _KEYWORD_RE = re.compile(r"^\s*\[([^\]]*)\](.*)$")
+_KEYWORD_LINES_RE = re.compile(r"^\[([^\]\n]*)\]([^\n]*)$", re.MULTILINE)
+"""Lines of nothing but a keyword line each (see _Reader._keyword_header)."""
 _TILT_RE = re.compile(rb"^\s*TILT\s*=(.*)$", re.IGNORECASE)
 _SEPARATORS = BLANKS + b","
 _NUMBER = rb"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"
 _NUMERIC_LINE_RE = re.compile(rb"^\s*" + _NUMBER + rb"(?:[\s,]+" + _NUMBER + rb")*[\s,]*$")
+_VERSION_START_RE = re.compile(r"^\s*IES(NA)?\s*(:|\d)", re.IGNORECASE)
 _FEET = 0.3048
+_PHOTOMETRIC_TYPES = {1: PhotometricType.C, 2: PhotometricType.B, 3: PhotometricType.A}
+_ANGLE_RANGES = {
+    PhotometricType.C: ((0.0, 180.0), (0.0, 360.0)),
+    PhotometricType.B: ((-90.0, 90.0), (-90.0, 90.0)),
+    PhotometricType.A: ((-90.0, 90.0), (-90.0, 90.0)),
+}
+"""(vertical, horizontal) angle ranges, degrees, by photometric type."""
 _WORDS = CandelaWords(value="candela value", unit="", noun="candela")
 
 
 def sniff_ies(head: bytes) -> bool:
     """True when the first bytes of a file look like IES LM-63."""
-    h = head.lstrip(b"\xef\xbb\xbf \t\r\n").upper()
-    return h.startswith((b"IESNA", b"IES:")) or b"TILT=" in h.replace(b" ", b"") or (
-        b"[TEST]" in h or b"[MANUFAC]" in h)
+    h = head.lstrip(b"\xef\xbb\xbf \t\r\n")
+    if h[:5].upper().startswith((b"IESNA", b"IES:")):  # most files: no need to look further
+        return True
+    h = h.upper()
+    return b"TILT=" in h.replace(b" ", b"") or b"[TEST]" in h or b"[MANUFAC]" in h
 
 
 def read_ies(source: Source | str | os.PathLike[str] | bytes, *, strict: bool = False) \
@@ -97,78 +120,89 @@ def read_ies(source: Source | str | os.PathLike[str] | bytes, *, strict: bool = 
     return _Reader(src, data, rep).read()
 
 
+def _header_blocks(data: bytes) -> Iterator[tuple[int, list[bytes]]]:
+    """(byte offset, lines without their LF) of the lines of `data`, in order, a block of
+    them at a time: 4 KiB first (a small file's header is in it), then twice as much each time
+    up to 64 KiB, so that neither a long header nor a long file is split whole for a short
+    one. A line longer than a block comes as a block of its own: only such a line can be
+    longer than MAX_LINE_CHARS."""
+    n = len(data)
+    pos = 0
+    size = 4096
+    while pos < n:
+        hi = pos + size
+        size = min(2 * size, 1 << 16)
+        block = data[pos:hi].split(b"\n")
+        if hi < n:
+            if len(block) == 1:  # a line longer than the block
+                end = data.find(b"\n", hi)
+                end = n if end < 0 else end
+                yield pos, [data[pos:end]]
+                pos = end + 1
+                continue
+            block.pop()  # the last line may go on in the next block
+        elif not block[-1]:
+            block.pop()  # the data ends with LF: no line after it
+        yield pos, block
+        pos += sum(map(len, block)) + len(block)
+
+
+def _line_offset(pos: int, lines: list[bytes], i: int) -> int:
+    """Byte offset of ``lines[i]``, the lines of a block starting at `pos`."""
+    return pos + sum(map(len, lines[:i])) + i
+
+
+def _version(raw: bytes) -> str | None:
+    """The LM-63 version a first line names, or None when it is no version line."""
+    if len(raw) > 80:  # no version line is this long; the others are not worth keeping
+        return _version_of(raw)
+    return _cached_version(raw)
+
+
+def _version_of(raw: bytes) -> str | None:
+    text = raw.decode("latin-1").strip()
+    if text[:3].upper() != "IES":  # what both patterns need first (a vendor line: no)
+        return None
+    m = _VERSION_RE.match(text)
+    if not m or not _VERSION_START_RE.match(text):
+        return None
+    year = m.group(1) or m.group(2)
+    if year is None:
+        return "LM-63-unknown"
+    y = int(year)
+    if y < 100:
+        y += 1900 if y > 50 else 2000
+    return f"LM-63-{y}"
+
+
+_cached_version = functools.lru_cache(maxsize=256)(_version_of)
+"""_version_of, remembered: a library's files share a handful of first lines."""
+
+
 class _Reader:
     def __init__(self, src: Source, data: bytes, rep: Reporter) -> None:
         self.src = src
         self.data = data
         self.rep = rep
+        self.start = 0
 
     # -- header ----------------------------------------------------------------------------
     def read(self) -> PhotometricProfile:
         data, rep = self.data, self.rep
-        if not data.strip():
+        if not data or data.isspace():  # as not data.strip(), without copying the data
             rep.fail(empty_message(self.src, "an IES LM-63 header"), line=1, code="empty")
-        pos = 0
-        lineno = 0
-        version: str | None = None
         keywords: list[tuple[str, str]] = []
+        # [MORE] lines by the index of the keyword they continue, joined once at the end
+        # (joining each onto the value read so far copied the value every time: quadratic)
+        more: dict[int, list[str]] = {}
         labels: list[str] = []
-        tilt_value: bytes | None = None
-        body_start = -1
-        n = len(data)
-        while pos < n:
-            end = data.find(b"\n", pos)
-            if end < 0:
-                end = n
-            raw = data[pos:end]
-            lineno += 1
-            line_start = pos
-            pos = end + 1
-            if len(raw) > MAX_LINE_CHARS:
-                rep.fail(f"header line longer than {MAX_LINE_CHARS} characters",
-                         line=lineno, code="line-too-long", limit=True)
-            m = _TILT_RE.match(raw)
-            if m:
-                tilt_value = m.group(1).strip()
-                body_start = pos
-                break
-            if lineno == 1:
-                version = self._version(raw)
-                if version is not None:
-                    continue
-            if not raw.strip():
-                continue
-            text = decode_line(raw).strip()
-            km = _KEYWORD_RE.match(text)
-            if km:
-                key, value = km.group(1).strip().upper(), km.group(2).strip()
-                if key == "MORE":
-                    if keywords:
-                        k, v = keywords[-1]
-                        keywords[-1] = (k, v + "\n" + value)
-                    else:
-                        rep.note("orphan-more", Severity.WARNING,
-                                 "[MORE] with no keyword before it; kept as a label",
-                                 line=lineno)
-                        labels.append(text)
-                else:
-                    keywords.append((key, value))
-                continue
-            if _NUMERIC_LINE_RE.match(raw) and len(raw.replace(b",", b" ").split()) >= 10:
-                rep.note("missing-tilt", Severity.WARNING,
-                         "no TILT= line before the numeric data; assumed TILT=NONE",
-                         line=lineno)
-                tilt_value = b"NONE"
-                body_start = line_start
-                break
-            if version is not None:
-                rep.note("label-line", Severity.WARNING,
-                         f"header line without a [KEYWORD] in an {version} file; kept as a label",
-                         line=lineno)
-            labels.append(text)
+        lineno, version, tilt_value, body_start = self._header(keywords, more, labels)
         if tilt_value is None:
             rep.fail("no TILT= line: expected TILT=NONE, TILT=INCLUDE or TILT=<file> after the "
                      "header", line=lineno, code="missing-tilt")
+        for i, parts in more.items():
+            key, first = keywords[i]
+            keywords[i] = (key, "\n".join([first, *parts]))
         if version is None:
             version = "LM-63-1986"
             rep.note("no-version", Severity.INFO,
@@ -186,18 +220,118 @@ class _Reader:
         self.version = version
         return self._body(body_start, tilt_value, version, tuple(keywords), tuple(labels))
 
-    def _version(self, raw: bytes) -> str | None:
-        text = raw.decode("latin-1").strip()
-        m = _VERSION_RE.match(text)
-        if not m or not re.match(r"^\s*IES(NA)?\s*(:|\d)", text, re.IGNORECASE):
+    def _keyword_header(self, keywords: list[tuple[str, str]], more: dict[int, list[str]],
+                        labels: list[str]) -> tuple[int, str, bytes, int] | None:
+        """The header most files have, read in a few calls: a version line, then nothing
+        but [KEYWORD] lines (in UTF-8), then a line starting ``TILT=``. As :meth:`_header`
+        reads it (its result), or None, with nothing read, for any other header."""
+        data = self.data
+        tilt = data.find(b"\nTILT=")
+        if tilt < 0 or tilt > MAX_LINE_CHARS:  # no line of it can be too long
             return None
-        year = m.group(1) or m.group(2)
-        if year is None:
-            return "LM-63-unknown"
-        y = int(year)
-        if y < 100:
-            y += 1900 if y > 50 else 2000
-        return f"LM-63-{y}"
+        first = data.find(b"\n")
+        version = _version(data[:first])
+        if version is None:
+            return None
+        rest = data[first + 1:tilt]  # the keyword lines
+        n = rest.count(b"\n") + 1 if first < tilt else 0
+        if n and not (rest.startswith(b"[") and rest.count(b"\n[") == n - 1):
+            return None  # a line that is not a [KEYWORD] line
+        end = data.find(b"\n", tilt + 1)
+        end = len(data) if end < 0 else end
+        if end - tilt - 1 > MAX_LINE_CHARS:
+            return None
+        m = _TILT_RE.match(data[tilt + 1:end])
+        if m is None:
+            return None
+        if n:
+            try:
+                pairs = _KEYWORD_LINES_RE.findall(rest.decode())
+            except UnicodeDecodeError:
+                return None
+            if len(pairs) != n:
+                return None  # a line without its ]
+            for key, value in pairs:
+                key, value = key.strip().upper(), value.strip()
+                if key != "MORE":
+                    keywords.append((key, value))
+                elif keywords:
+                    more.setdefault(len(keywords) - 1, []).append(value)
+                else:  # [MORE] first: a label, with a warning, as _header says
+                    return None
+        return n + 2, version, m.group(1).strip(), end + 1
+
+    def _header(self, keywords: list[tuple[str, str]], more: dict[int, list[str]],
+                labels: list[str]) -> tuple[int, str | None, bytes | None, int]:
+        """Read the header lines up to the TILT line into `keywords`, `more` and `labels`:
+        (lines read, the version or None, the TILT value or None when there is no TILT line,
+        the byte offset of the numeric data)."""
+        quick = self._keyword_header(keywords, more, labels)
+        if quick is not None:
+            return quick
+        rep = self.rep
+        lineno = 0
+        version: str | None = None
+        for pos, lines in _header_blocks(self.data):
+            if len(lines) == 1 and len(lines[0]) > MAX_LINE_CHARS:
+                rep.fail(f"header line longer than {MAX_LINE_CHARS} characters",
+                         line=lineno + 1, code="line-too-long", limit=True)
+            first = lineno + 1  # the line number of lines[0]
+            for lineno, raw in enumerate(lines, first):
+                if raw[:1] == b"[":  # a keyword line: no TILT, version or number line
+                    try:
+                        text = raw.decode().strip()
+                    except UnicodeDecodeError:
+                        text = decode_line(raw).strip()
+                    close = text.find("]")
+                    if close > 0:  # what _KEYWORD_RE matches, without the regex
+                        key, value = text[1:close].strip().upper(), text[close + 1:].strip()
+                        if key != "MORE":
+                            keywords.append((key, value))
+                        elif keywords:
+                            more.setdefault(len(keywords) - 1, []).append(value)
+                        else:
+                            rep.note("orphan-more", Severity.WARNING,
+                                     "[MORE] with no keyword before it; kept as a label",
+                                     line=lineno)
+                            labels.append(text)
+                        continue
+                m = _TILT_RE.match(raw)
+                if m:
+                    return lineno, version, m.group(1).strip(), \
+                        _line_offset(pos, lines, lineno - first) + len(raw) + 1
+                if lineno == 1:
+                    version = _version(raw)
+                    if version is not None:
+                        continue
+                if not raw.strip():
+                    continue
+                text = decode_line(raw).strip()
+                km = _KEYWORD_RE.match(text)
+                if km:
+                    key, value = km.group(1).strip().upper(), km.group(2).strip()
+                    if key == "MORE":
+                        if keywords:
+                            more.setdefault(len(keywords) - 1, []).append(value)
+                        else:
+                            rep.note("orphan-more", Severity.WARNING,
+                                     "[MORE] with no keyword before it; kept as a label",
+                                     line=lineno)
+                            labels.append(text)
+                    else:
+                        keywords.append((key, value))
+                    continue
+                if _NUMERIC_LINE_RE.match(raw) and len(raw.replace(b",", b" ").split()) >= 10:
+                    rep.note("missing-tilt", Severity.WARNING,
+                             "no TILT= line before the numeric data; assumed TILT=NONE",
+                             line=lineno)
+                    return lineno, version, b"NONE", _line_offset(pos, lines, lineno - first)
+                if version is not None:
+                    rep.note("label-line", Severity.WARNING,
+                             f"header line without a [KEYWORD] in an {version} file; kept as "
+                             "a label", line=lineno)
+                labels.append(text)
+        return lineno, version, None, -1
 
     # -- body ------------------------------------------------------------------------------
     def _body(self, start: int, tilt_value: bytes, version: str,
@@ -205,49 +339,62 @@ class _Reader:
             PhotometricProfile:
         rep = self.rep
         data = self.data
-        body = data[start:]
-        tokens = (body.replace(b",", b" ") if b"," in body else body).split()
         self.start = start
-        self.tokens = tokens
-        idx = 0
+        toks = Tokens(data, start, _SEPARATORS, b" ")
         tilt: Tilt | None = None
         tv = tilt_value.upper()
         if tv == b"INCLUDE":
-            tilt, idx = self._tilt_records(tokens, 0, "include")
+            tilt = self._tilt_records(toks, "include")
         elif tv != b"NONE":
             tilt = self._tilt_file(decode_line(tilt_value).strip())
-        if len(tokens) - idx < 13:
+        idx = toks.taken
+        t = toks.take(13)
+        if len(t) < 13:
             rep.fail(f"expected the 13 numbers of the luminaire records after TILT, found "
-                     f"{max(0, len(tokens) - idx)} before the end of the file",
+                     f"{len(t)} before the end of the file",
                      len(data) - 1 if data else 0, code="truncated")
-        head = to_floats(tokens[idx:idx + 13])
-        if head is None:
-            self._bad_number(idx, idx + 13)
-            raise AssertionError("unreachable")
-        check_finite(rep, head, tokens, idx, self._offset)
-        lamps = self._int(head[0], idx, "number of lamps")
+        try:
+            head = list(map(float, t))  # float() reads a token as np.array(..., float64) does
+        except ValueError:
+            self._not_a_number(t, idx)
+        if not math.isfinite(sum(head)):  # finite numbers may overflow a sum: then none found
+            for k, x in enumerate(head):
+                if not math.isfinite(x):
+                    rep.fail(f"expected a finite number, found {describe_token(t[k])}",
+                             self._offset(idx + k), code="not-finite")
+        lamps_v, lumens, multiplier, nv_v, nh_v, ptype_v, units_v = head[:7]
+        if lamps_v.is_integer() and nv_v.is_integer() and nh_v.is_integer() \
+                and ptype_v.is_integer() and units_v.is_integer() \
+                and 1 <= nv_v <= MAX_ANGLES and 1 <= nh_v <= MAX_ANGLES:
+            # whole numbers, the counts in range: _int would find nothing to say
+            lamps, nv, nh = int(lamps_v), int(nv_v), int(nh_v)
+            ptype_code, units_code = int(ptype_v), int(units_v)
+        else:
+            lamps = self._int(lamps_v, t[0], idx, "number of lamps")
+            if lamps < 0:  # the note comes before the counts' checks, as it always did
+                rep.note("negative-lamps", Severity.WARNING,
+                         f"number of lamps is {lamps}; read as {-lamps}", self._offset(idx))
+                lamps = -lamps
+            nv = self._int(nv_v, t[3], idx + 3, "number of vertical angles", minimum=1,
+                           maximum=MAX_ANGLES)
+            nh = self._int(nh_v, t[4], idx + 4, "number of horizontal angles", minimum=1,
+                           maximum=MAX_ANGLES)
+            ptype_code = self._int(ptype_v, t[5], idx + 5, "photometric type (1=C, 2=B, 3=A)")
+            units_code = self._int(units_v, t[6], idx + 6, "units type (1=feet, 2=meters)")
         if lamps < 0:
             rep.note("negative-lamps", Severity.WARNING,
                      f"number of lamps is {lamps}; read as {-lamps}", self._offset(idx))
             lamps = -lamps
-        lumens = float(head[1])
-        multiplier = float(head[2])
-        nv = self._int(head[3], idx + 3, "number of vertical angles", minimum=1,
-                       maximum=MAX_ANGLES)
-        nh = self._int(head[4], idx + 4, "number of horizontal angles", minimum=1,
-                       maximum=MAX_ANGLES)
-        ptype_code = self._int(head[5], idx + 5, "photometric type (1=C, 2=B, 3=A)")
-        units_code = self._int(head[6], idx + 6, "units type (1=feet, 2=meters)")
-        width, length, height = float(head[7]), float(head[8]), float(head[9])
-        ballast, third, watts = float(head[10]), float(head[11]), float(head[12])
-        if any(b"." in tokens[idx + k] for k in (0, 3, 4, 5, 6)):
+        width, length, height = head[7], head[8], head[9]
+        ballast, third, watts = head[10], head[11], head[12]
+        if b"." in t[0] or b"." in t[3] or b"." in t[4] or b"." in t[5] or b"." in t[6]:
             rep.note("integer-as-decimal", Severity.INFO,
                      "integer fields written with a decimal point (e.g. 3.0)",
                      self._offset(idx))
-        if ptype_code not in (1, 2, 3):
+        ptype = _PHOTOMETRIC_TYPES.get(ptype_code)
+        if ptype is None:
             rep.fail(f"photometric type must be 1 (C), 2 (B) or 3 (A), found {ptype_code}",
                      self._offset(idx + 5), code="bad-type")
-        ptype = {1: PhotometricType.C, 2: PhotometricType.B, 3: PhotometricType.A}[ptype_code]
         if units_code not in (1, 2):
             rep.note("bad-units", Severity.WARNING,
                      f"units type must be 1 (feet) or 2 (meters), found {units_code}; "
@@ -259,50 +406,63 @@ class _Reader:
                      limit=True)
         idx += 13
         needed = nv + nh + nv * nh
-        have = len(tokens) - idx
-        if have < needed:
+        try:
+            values = toks.floats(needed)
+        except TooFewTokens as short:
             line, _ = rep.position(self._offset(idx - 10))
             rep.fail(f"expected {needed} numbers ({nv} vertical angles, {nh} horizontal angles, "
-                     f"{nh} x {nv} candela values, declared on line {line}), found {have} "
-                     "before the end of the file", len(data) - 1, code="truncated")
-        values = to_floats(tokens[idx:idx + needed])
-        if values is None:
-            self._bad_number(idx, idx + needed)
-            raise AssertionError("unreachable")
-        check_finite(rep, values, tokens, idx, self._offset)
-        if have > needed:
-            extra = tokens[idx + needed:idx + needed + 3]
-            rep.note("trailing-data", Severity.WARNING,
-                     f"{have - needed} token(s) after the candela values ignored "
-                     f"(starting {' '.join(t.decode('latin-1') for t in extra)[:60]!r})",
-                     self._offset_from_end(have - needed))
+                     f"{nh} x {nv} candela values, declared on line {line}), found "
+                     f"{short.have} before the end of the file", len(data) - 1,
+                     code="truncated")
+        except NotANumber as bad:
+            rep.fail(f"expected a number, found {describe_token(self._token(bad.index))}",
+                     self._offset(bad.index), code="not-a-number")
+        extra = toks.take(3)
+        trailing = len(extra) + toks.count_rest() if extra else 0
         vert = values[:nv]
         horiz = values[nv:nv + nh]
-        cand = values[nv + nh:].reshape(nh, nv)
-        # angles listed in decreasing order: the same data, read the other way round
-        if nv > 1 and bool((vert[1:] < vert[:-1]).all()):
-            rep.note("angles-decreasing", Severity.WARNING,
-                     "vertical angles are listed in decreasing order; reversed",
-                     self._offset(idx))
-            vert, cand = vert[::-1].copy(), cand[:, ::-1].copy()
-        if nh > 1 and bool((horiz[1:] < horiz[:-1]).all()):
-            rep.note("angles-decreasing", Severity.WARNING,
-                     "horizontal angles are listed in decreasing order; reversed",
-                     self._offset(idx + nv))
-            horiz, cand = horiz[::-1].copy(), cand[::-1].copy()
-        self._check_angles(vert, idx, "vertical", ptype)
-        self._check_angles(horiz, idx + nv, "horizontal", ptype)
+        first = idx + nv + nh  # the token index of the first candela value
+        raw_cd = values[nv + nh:]
+        cand = raw_cd.reshape(nh, nv)
+        lo, hi = float(reduce_min(raw_cd)), float(reduce_max(raw_cd))
+        (vlo, vhi), (hlo, hhi) = _ANGLE_RANGES[ptype]
+        # finite, increasing angles in range: then none of the checks below would speak
+        fast = math.isfinite(lo) and math.isfinite(hi) and angles_ok(vert, vlo, vhi) \
+            and angles_ok(horiz, hlo, hhi)
+        if not fast:
+            check_finite(rep, values, lambda k: self._token(idx + k),
+                         lambda k: self._offset(idx + k))
+        if trailing:
+            rep.note("trailing-data", Severity.WARNING,
+                     f"{trailing} token(s) after the candela values ignored (starting "
+                     f"{' '.join(t.decode('latin-1') for t in extra)[:60]!r})",
+                     self._offset(idx + needed))
+        if not fast:
+            # angles listed in decreasing order: the same data, read the other way round
+            if nv > 1 and bool((vert[1:] < vert[:-1]).all()):
+                rep.note("angles-decreasing", Severity.WARNING,
+                         "vertical angles are listed in decreasing order; reversed",
+                         self._offset(idx))
+                vert, cand = vert[::-1].copy(), cand[:, ::-1].copy()
+            if nh > 1 and bool((horiz[1:] < horiz[:-1]).all()):
+                rep.note("angles-decreasing", Severity.WARNING,
+                         "horizontal angles are listed in decreasing order; reversed",
+                         self._offset(idx + nv))
+                horiz, cand = horiz[::-1].copy(), cand[::-1].copy()
+            self._check_angles(vert, idx, "vertical", ptype)
+            self._check_angles(horiz, idx + nv, "horizontal", ptype)
         old = version in ("LM-63-1986", "LM-63-1991")
         blp = third if old else None
         scale = multiplier * ballast * (third if old else 1.0)
         cand = finish_candela(
-            rep, values[nv + nh:], cand, scale, _WORDS, tokens=tokens, base=idx + nv + nh,
-            offset_of=self._offset, scale_name=lambda: f"candela scale {scale:g}",
+            rep, raw_cd, cand, scale, _WORDS, token=lambda k: self._token(first + k),
+            offset_of=lambda k: self._offset(first + k),
+            scale_name=lambda: f"candela scale {scale:g}",
             overflow=lambda: f"candela scale (multiplier x ballast factor"
                              f"{' x ballast-lamp factor' if old else ''}) is {scale:g}: more "
                              f"than the limit of {MAX_CANDELA:g} cd once applied",
             overflow_offset=lambda: self._offset(idx - 11), tilt=tilt,
-            tilt_offset=self.start - 1)
+            tilt_offset=self.start - 1, bounds=(lo, hi), plain=plain_numbers(data, start))
         if scale <= 0:
             rep.note("bad-multiplier", Severity.ERROR,
                      f"candela scale (multiplier x ballast factor) is {scale:g}; expected > 0",
@@ -349,21 +509,23 @@ class _Reader:
         off = nth_token(self.data, self.start, k, _SEPARATORS)
         return len(self.data) - 1 if off is None else off
 
-    def _offset_from_end(self, count: int) -> int:
-        """Byte offset of the count-th token from the end of the body."""
-        off = nth_token(self.data, self.start, len(self.tokens) - count, _SEPARATORS)
-        return self.start if off is None else off
+    def _token(self, k: int) -> bytes:
+        """The text of body token k (only for messages)."""
+        off = nth_token(self.data, self.start, k, _SEPARATORS)
+        return b"" if off is None else token_at(self.data, off, _SEPARATORS)
 
-    def _bad_number(self, lo: int, hi: int) -> None:
-        k = first_non_number(self.tokens, lo, hi)
-        if k is not None:
-            self.rep.fail(f"expected a number, found {describe_token(self.tokens[k])}",
-                          self._offset(k), code="not-a-number")
+    def _not_a_number(self, tokens: list[bytes], base: int) -> NoReturn:
+        """Raise at the first of `tokens` (body tokens `base` on) that is not a number."""
+        k = first_non_number(tokens, 0, len(tokens))
+        assert k is not None, "float() refused a token that it reads"
+        self.rep.fail(f"expected a number, found {describe_token(tokens[k])}",
+                      self._offset(base + k), code="not-a-number")
 
-    def _int(self, value: float, k: int, what: str, minimum: int | None = None,
+    def _int(self, value: float, token: bytes, k: int, what: str, minimum: int | None = None,
              maximum: int | None = None) -> int:
-        if not float(value).is_integer():
-            self.rep.fail(f"{what} must be a whole number, found {describe_token(self.tokens[k])}",
+        """`value`, the number of body token k (`token`), as a whole number."""
+        if not value.is_integer():
+            self.rep.fail(f"{what} must be a whole number, found {describe_token(token)}",
                           self._offset(k), code="not-an-integer")
         iv = int(value)
         if minimum is not None and iv < minimum:
@@ -376,10 +538,8 @@ class _Reader:
 
     def _check_angles(self, angles: FloatArray, base: int, axis: str,
                       ptype: PhotometricType) -> None:
-        if ptype is PhotometricType.C:
-            lo, hi = (0.0, 180.0) if axis == "vertical" else (0.0, 360.0)
-        else:
-            lo, hi = -90.0, 90.0
+        vertical, horizontal = _ANGLE_RANGES[ptype]
+        lo, hi = vertical if axis == "vertical" else horizontal
         check_angles(self.rep, angles, f"{axis} angles", lo, hi,
                      lambda k: self._offset(base + k), f" for type {ptype.name}")
 
@@ -396,31 +556,35 @@ class _Reader:
                           "with the 0 plane", self._offset(base + horiz.size - 1))
         return sym
 
-    def _tilt_records(self, tokens: list[bytes], idx: int, source: str) -> tuple[Tilt, int]:
+    def _tilt_records(self, toks: Tokens, source: str) -> Tilt:
+        """The tilt records at `toks` (the body's, or a tilt file's), consumed."""
         rep = self.rep
-        if len(tokens) - idx < 2:
+        idx = toks.taken
+        t = toks.take(2)
+        if len(t) < 2:
             rep.fail("TILT=INCLUDE: expected the lamp-to-luminaire geometry and the number of "
                      "tilt angles", len(self.data) - 1, code="truncated")
-        head = to_floats(tokens[idx:idx + 2])
-        if head is None:
-            self._bad_number(idx, idx + 2)
-            raise AssertionError("unreachable")
-        geometry = self._int(head[0], idx, "TILT lamp-to-luminaire geometry (1, 2 or 3)")
+        try:
+            head = list(map(float, t))
+        except ValueError:
+            self._not_a_number(t, idx)
+        geometry = self._int(head[0], t[0], idx, "TILT lamp-to-luminaire geometry (1, 2 or 3)")
         if geometry not in (1, 2, 3):
             rep.note("bad-tilt-geometry", Severity.WARNING,
                      f"TILT lamp-to-luminaire geometry must be 1, 2 or 3, found {geometry}",
                      self._offset(idx))
-        count = self._int(head[1], idx + 1, "number of tilt angles", minimum=0,
+        count = self._int(head[1], t[1], idx + 1, "number of tilt angles", minimum=0,
                           maximum=MAX_ANGLES)
         idx += 2
-        if len(tokens) - idx < 2 * count:
+        try:
+            vals = toks.floats(2 * count)
+        except TooFewTokens as short:
             rep.fail(f"TILT: expected {count} angles and {count} factors, found "
-                     f"{len(tokens) - idx} numbers", len(self.data) - 1, code="truncated")
-        vals = to_floats(tokens[idx:idx + 2 * count])
-        if vals is None:
-            self._bad_number(idx, idx + 2 * count)
-            raise AssertionError("unreachable")
-        check_finite(rep, vals, tokens, idx, self._offset)
+                     f"{short.have} numbers", len(self.data) - 1, code="truncated")
+        except NotANumber as bad:
+            rep.fail(f"expected a number, found {describe_token(self._token(bad.index))}",
+                     self._offset(bad.index), code="not-a-number")
+        check_finite(rep, vals, lambda k: self._token(idx + k), lambda k: self._offset(idx + k))
         angles, factors = vals[:count], vals[count:]
         if count > 1 and (np.diff(angles) <= 0).any():
             k = int(np.argmax(np.diff(angles) <= 0)) + 1
@@ -432,7 +596,7 @@ class _Reader:
                      f"{int((factors < 0).sum())} negative TILT multiplying factor(s) set to 0",
                      self._offset(idx + count + k))
             factors = np.maximum(factors, 0.0)
-        return Tilt(source, geometry, readonly(angles), readonly(factors)), idx + 2 * count
+        return Tilt(source, geometry, readonly(angles), readonly(factors))
 
     def _tilt_file(self, name: str) -> Tilt | None:
         rep = self.rep
@@ -452,9 +616,7 @@ class _Reader:
         tsrc = load_source(path)
         tdata, _ = normalise(tsrc, path, False)
         sub = _Reader(tsrc, tdata, Reporter(tdata, path, rep.strict))
-        sub.start = 0
-        sub.tokens = tdata.replace(b",", b" ").split()
-        tilt, _end = sub._tilt_records(sub.tokens, 0, name)
+        tilt = sub._tilt_records(Tokens(tdata, 0, _SEPARATORS, b" "), name)
         # what the tilt file's reader recovered from (a bad geometry, negative factors set to
         # 0) is part of reading this file: recorded at its TILT line, naming the tilt file
         # and the line there
