@@ -726,7 +726,10 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
     Intensities are written in cd/klm of the lamps' flux (lamp count x lumens per lamp; for
     absolute photometry one lamp set of -1 lamps and 1000 lm, so cd/klm equals cd). Header
     fields come from the profile's EULUMDAT header when it has one, else from its IES keywords
-    ([MANUFAC], [LUMINAIRE], [LUMCAT], [TEST], [ISSUEDATE]) with LORL and DFF of 100%.
+    ([MANUFAC], [LUMINAIRE], [LUMCAT], [TEST], [ISSUEDATE]), with the light output ratio
+    LORL and the downward flux fraction DFF the data give (the integrated flux over the
+    lamps' flux; the share emitted below the horizontal; LORL 100% for absolute photometry),
+    so that the file's claims agree with its data (:mod:`usdies.claims`).
     Values read back equal to within floating-point rounding of the cd/klm conversion. A
     closing C360 plane is dropped (EULUMDAT has none: C360 is C0), so a file whose 360 plane
     differs from its 0 plane reads back with the 0 plane there.
@@ -752,6 +755,15 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
                          f"{profile.lumens_per_lamp:g} lm", path)
     kw = profile.keyword_dict()
     gamma = profile.vertical_angles
+    lorl = dff = 100.0
+    if e is None:   # what the data say (never a made-up 100%)
+        from ..claims import downward_fraction
+        from ..photometry import luminous_flux
+
+        if count >= 0:
+            lorl = round(100.0 * luminous_flux(profile).value / flux, 3)
+        share = downward_fraction(profile)
+        dff = 100.0 if share is None else round(share, 3)
 
     def num(x: float) -> str:
         x = float(x)
@@ -779,8 +791,8 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
         num(o.length * 1000 if o.shape != "circular" else o.width * 1000),
         num(0 if o.shape in ("circular", "vertical-cylinder") else o.width * 1000),
         *(num(x) for x in (e.luminous_heights if e else (o.height * 1000,) * 4)),
-        num(e.downward_flux_fraction if e else 100),
-        num(e.light_output_ratio if e else 100),
+        num(e.downward_flux_fraction if e else dff),
+        num(e.light_output_ratio if e else lorl),
         "1",
         num(e.measurement_tilt if e else 0),
         "1",
