@@ -16,9 +16,10 @@ Each run of the main case also validates the output (``usdies validate``: USD's 
 usdies', the stage opened) and reruns the processor with nothing changed, side by side:
 ``validate_vs_process`` and ``rerun_vs_process`` are their medians over the first run's.
 
-``--big``: for each size, a first run, a no-change rerun and a validation, each in a process
-of its own, with the wall time and the peak resident memory of that process; the memory per
-light is the peak less that of a process that only imported usdies and pxr (``baseline``).
+``--big``: for each size, a first run, a no-change rerun, a validation and one with usdies'
+validators only, each in a process of its own, with the wall time and the peak resident memory
+of that process; the memory per light is the peak less that of a process that only imported
+usdies and pxr (``baseline``).
 
 Animated: the same 1,000 lights processed unanimated and with ``photometric:multiplier``
 keyed at every frame (10 flicker phases, so 10 distinct timelines), side by side with the
@@ -246,14 +247,14 @@ def variant_case(work: Path, profile: Path, variants: int) -> dict[str, object]:
     return result
 
 
-def validate(stage: Path) -> list[str]:
-    """What ``usdies validate`` does: open the stage, run USD's and usdies' validators; the
-    errors (findings of the Error kind), as text."""
+def validate(stage: Path, builtin: bool = True) -> list[str]:
+    """What ``usdies validate`` does (``--usdies-only`` without `builtin`): open the stage,
+    run USD's and usdies' validators; the errors (findings of the Error kind), as text."""
     from pxr import Usd, UsdValidation
 
     from usdies.usd.validators import validate_stage
 
-    found = validate_stage(Usd.Stage.Open(str(stage)))
+    found = validate_stage(Usd.Stage.Open(str(stage)), builtin=builtin)
     return [e.GetMessage() for e in found
             if e.GetType() == UsdValidation.ValidationErrorType.Error
             and "FileExtension" not in e.GetIdentifier()]
@@ -269,8 +270,8 @@ def child(phase: str, stage: str, out: str) -> int:
         if not report.ok:
             print(json.dumps(report.to_json())[:2000], file=sys.stderr)
             return 1
-    elif phase == "validate":
-        errors = validate(Path(out) / Path(stage).name)
+    elif phase in ("validate", "validate_usdies_only"):
+        errors = validate(Path(out) / Path(stage).name, builtin=phase == "validate")
         if errors:
             print(errors[:5], file=sys.stderr)
             return 1
@@ -299,7 +300,7 @@ def big_case(work: Path, sizes: list[int], profiles: int) -> dict[str, object]:
         make_stage(stage, files, n)
         out = work / f"big_out{n}"
         row: dict[str, float] = {}
-        for name in ("process", "rerun", "validate"):
+        for name in ("process", "rerun", "validate", "validate_usdies_only"):
             print(f"  {n} lights: {name}", file=sys.stderr, flush=True)
             got = phase(name, stage, out)
             row[f"{name}_s"] = got["s"]
@@ -308,6 +309,8 @@ def big_case(work: Path, sizes: list[int], profiles: int) -> dict[str, object]:
             row[f"{name}_us_per_light"] = round(got["s"] / n * 1e6, 1)
         row["rerun_vs_process"] = round(row["rerun_s"] / row["process_s"], 3)
         row["validate_vs_process"] = round(row["validate_s"] / row["process_s"], 3)
+        row["validate_usdies_only_vs_process"] = round(
+            row["validate_usdies_only_s"] / row["process_s"], 3)
         result[str(n)] = row
         print(f"{n} lights: process {row['process_s']} s ({row['process_peak_mb']} MB), "
               f"rerun {row['rerun_s']} s, validate {row['validate_s']} s "
