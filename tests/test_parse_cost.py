@@ -168,3 +168,31 @@ def test_a_small_file_runs_few_python_lines(fmt: str, text: str, most: int) -> N
     # numpy calls
     data = text.encode()
     assert python_lines(lambda: read(data, fmt)) < most
+
+
+def test_a_header_of_a_million_odd_lines_costs_lines_not_diagnostics() -> None:
+    """Label lines (no brackets) each deserve a warning; a file of nothing else keeps the
+    first 100 and says more follow, counts lines in one pass, and grows linearly."""
+    import io
+
+    from usdies.formats._common import MAX_DIAGNOSTICS_PER_CODE
+
+    head, sep, rest = ies_text().encode().partition(b"TILT=NONE")
+
+    def file(lines: int) -> bytes:
+        return head + b"a label line without brackets\n" * lines + sep + rest
+
+    small, big = file(20_000), file(160_000)
+    p = usdies.read_profile(io.BytesIO(big), format="ies")
+    labels = [d for d in p.diagnostics if d.code == "label-line"]
+    assert len(labels) == MAX_DIAGNOSTICS_PER_CODE + 1
+    assert "more label-line diagnostics follow" in labels[-1].message
+    assert labels[0].line is not None and labels[-1].line == labels[0].line + 100
+    tracemalloc.start()
+    usdies.read_profile(io.BytesIO(big), format="ies")
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 4 * len(big) + 2_000_000, peak           # no object per line kept
+    ratio = time_ratio(lambda: usdies.read_profile(io.BytesIO(small), format="ies"),
+                       lambda: usdies.read_profile(io.BytesIO(big), format="ies"), repeats=3)
+    assert ratio < 16, ratio                                # 8x the lines: linear, not 64x

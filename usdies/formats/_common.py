@@ -152,6 +152,10 @@ def _read_path(path: str) -> bytes:
     return parts[0] if len(parts) == 1 else b"".join(parts)
 
 
+MAX_DIAGNOSTICS_PER_CODE = 100
+"""Diagnostics of one code a file keeps (then one saying more follow)."""
+
+
 class Reporter:
     """Collects diagnostics for one file and raises :class:`ParseError` where it must.
 
@@ -164,14 +168,19 @@ class Reporter:
         self.path = path
         self.strict = strict
         self.diagnostics: list[Diagnostic] = []
+        self._counts: dict[str, int] = {}
+        self._last = (0, 1)   # (offset, its line): lines are counted on from there
 
     def position(self, offset: int | None) -> tuple[int | None, int | None]:
         """1-based (line, column) of a byte offset into the normalised data."""
         if offset is None:
             return None, None
-        # counted in C each time (a few diagnostics per file): a Python loop over the lines
-        # of a file of a million lines would take longer than reading it
-        line = self.data.count(b"\n", 0, offset) + 1
+        # counted in C, on from the last position asked for (diagnostics come in file
+        # order): a file with a diagnostic on each of a million lines costs one pass, not a
+        # pass per diagnostic
+        start, line = self._last if offset >= self._last[0] else (0, 1)
+        line += self.data.count(b"\n", start, offset)
+        self._last = (offset, line)
         return line, offset - (self.data.rfind(b"\n", 0, offset) + 1) + 1
 
     def fail(self, message: str, offset: int | None = None, *, code: str = "parse-error",
@@ -185,13 +194,21 @@ class Reporter:
 
     def note(self, code: str, severity: Severity, message: str, offset: int | None = None, *,
              line: int | None = None) -> None:
-        """Record a diagnostic; in strict mode a WARNING or ERROR raises instead."""
+        """Record a diagnostic; in strict mode a WARNING or ERROR raises instead. Of one code,
+        the first :data:`MAX_DIAGNOSTICS_PER_CODE` are kept and one more says that further
+        ones are not listed (a file of a million odd lines costs no million objects)."""
+        n = self._counts[code] = self._counts.get(code, 0) + 1
+        if n > MAX_DIAGNOSTICS_PER_CODE + 1 and not self.strict:
+            return
         col: int | None = None
         if line is None:
             line, col = self.position(offset)
         if self.strict and severity is not Severity.INFO:
             raise ParseError(f"{message} (strict mode)", path=self.path, line=line, column=col,
                              code=code)
+        if n == MAX_DIAGNOSTICS_PER_CODE + 1:
+            message = (f"more {code} diagnostics follow from here; only the first "
+                       f"{MAX_DIAGNOSTICS_PER_CODE} of a code are listed")
         self.diagnostics.append(Diagnostic(code, severity, line, col, message))
 
 
