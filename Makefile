@@ -12,7 +12,7 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 $(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e '.[usd,dev,chart,farm]'
+	$(BIN)/python -m pip install --quiet -e '.[usd,dev,chart,farm,bench]'
 	touch $(STAMP)
 
 # Blender Cycles as a real renderer in the tests: bpy 5.0.1 is Blender as a Python module for
