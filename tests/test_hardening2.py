@@ -421,3 +421,47 @@ def test_a_tolerance_no_texture_meets_is_clamped_and_said_once_per_light(tmp_pat
         said = [w for w in light["warnings"] if "cannot be met" in w]
         assert len(said) == 1 and "1e-12" in said[0], light["warnings"]
         assert light["status"] == "baked"
+
+
+def test_a_tilt_file_swapped_for_a_link_outside_is_never_read() -> None:
+    import tempfile
+
+    import usdies
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        inside, outside = root / "lib", root / "elsewhere"
+        inside.mkdir()
+        outside.mkdir()
+        spot = inside / "spot.ies"
+        spot.write_bytes((PROFILES / "gallery_spot_15.ies").read_bytes().replace(
+            b"TILT=NONE", b"TILT=lamp.tlt"))
+        (inside / "real.tlt").write_text("1\n3\n0 45 90\n1 0.9 0.8\n")
+        (outside / "secret.tlt").write_text("1\n3\n0 45 90\n0.123 0.456 0.789\n")
+        link = inside / "lamp.tlt"
+        link.symlink_to(inside / "real.tlt")
+        swap = ("import os, sys, time\n"
+                "a, b, link = sys.argv[1:4]\n"
+                "end = time.monotonic() + 20\n"
+                "i = 0\n"
+                "while time.monotonic() < end:\n"
+                "    os.symlink(a if i % 2 else b, link + '.swap')\n"
+                "    os.replace(link + '.swap', link)\n"
+                "    i += 1\n")
+        swapper = subprocess.Popen([sys.executable, "-c", swap, str(inside / "real.tlt"),
+                                    str(outside / "secret.tlt"), str(link)])
+        seen = {"inside": 0, "ignored": 0, "leaked": 0}
+        try:
+            for _ in range(1500):
+                tilt = usdies.read_profile(spot).tilt
+                if tilt is None:
+                    seen["ignored"] += 1
+                elif abs(float(tilt.factors[0]) - 0.123) < 1e-9:
+                    seen["leaked"] += 1
+                else:
+                    seen["inside"] += 1
+        finally:
+            swapper.kill()
+            swapper.wait()
+        assert seen["leaked"] == 0, seen
+        assert seen["inside"] > 0 and seen["ignored"] > 0, seen

@@ -101,6 +101,30 @@ def load_source(source: SourceLike) -> Source:
     return Source(data, path)
 
 
+def opened_path(fd: int, path: str, st: os.stat_result) -> str:
+    """The real path of the file descriptor `fd` holds (opened from `path`): from the
+    kernel where it says (Linux /proc, macOS F_GETPATH), else `path`'s real path when it is
+    still that same file (device and inode), else a path no root contains."""
+    proc = f"/proc/self/fd/{fd}"
+    if os.path.islink(proc):
+        return os.readlink(proc)
+    try:
+        import fcntl
+
+        getpath = getattr(fcntl, "F_GETPATH", None)
+        if getpath is not None:
+            raw = fcntl.fcntl(fd, getpath, b"\0" * 1024)
+            return os.fsdecode(raw.split(b"\0", 1)[0])
+    except (ImportError, OSError):
+        pass
+    real = os.path.realpath(path)
+    try:
+        now = os.stat(real)
+    except OSError:
+        return "\0"
+    return real if (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino) else "\0"
+
+
 _OPEN_FLAGS = os.O_RDONLY | getattr(os, "O_BINARY", 0) | getattr(os, "O_CLOEXEC", 0)
 
 
@@ -802,3 +826,32 @@ def describe_token(token: bytes) -> str:
     text = token[:40].decode("latin-1")
     return repr(text + ("..." if len(token) > 40 else ""))
 
+
+
+def read_beside(path: str, folder: str) -> bytes | None:
+    """The bytes of the regular file `path`, read only if the file the descriptor holds lies
+    directly in `folder` (real paths): opened once and checked, so that a symlink swapped in
+    between a check and the read cannot lead outside. None when it does not (or cannot be
+    read)."""
+    try:
+        fd = os.open(path, _OPEN_FLAGS | getattr(os, "O_NONBLOCK", 0))
+    except OSError:
+        return None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_FILE_BYTES or \
+                os.path.dirname(opened_path(fd, path, st)) != os.path.realpath(folder):
+            return None
+        parts: list[bytes] = []
+        total = 0
+        while total <= MAX_FILE_BYTES:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            parts.append(chunk)
+            total += len(chunk)
+        return b"".join(parts) if total <= MAX_FILE_BYTES else None
+    except OSError:
+        return None
+    finally:
+        os.close(fd)

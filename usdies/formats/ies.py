@@ -60,6 +60,7 @@ from ._common import (
     normalise,
     nth_token,
     plain_numbers,
+    read_beside,
     reduce_max,
     reduce_min,
     token_at,
@@ -613,7 +614,13 @@ class _Reader:
                      f"TILT={name}: no such file in {folder} (tilt files are looked up beside "
                      "the photometric file only); tilt ignored", line=tilt_line)
             return None
-        tsrc = load_source(path)
+        raw = read_beside(path, folder)   # opened once, checked where it really is
+        if raw is None:
+            rep.note("tilt-file-unresolved", Severity.WARNING,
+                     f"TILT={name}: {path} is not a regular file in {folder}; tilt ignored",
+                     line=tilt_line)
+            return None
+        tsrc = Source(raw, path)
         tdata, _ = normalise(tsrc, path, False)
         sub = _Reader(tsrc, tdata, Reporter(tdata, path, rep.strict))
         tilt = sub._tilt_records(Tokens(tdata, 0, _SEPARATORS, b" "), name)

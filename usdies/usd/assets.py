@@ -73,7 +73,7 @@ def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
         UsdiesError: naming the file and what is wrong; a file outside the roots is only
             said to be outside (not what or how large it is).
     """
-    from ..formats._common import MAX_FILE_BYTES
+    from ..formats._common import MAX_FILE_BYTES, opened_path
 
     on_disk, inner = split_package(resolved)
     if _is_uri(on_disk):
@@ -91,7 +91,7 @@ def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
         raise UsdiesError(f"{on_disk}: cannot be read ({exc.strerror or exc})") from None
     try:
         st = os.fstat(fd)
-        if roots is not None and not _inside(_opened_path(fd, on_disk, st), roots):
+        if roots is not None and not _inside(opened_path(fd, on_disk, st), roots):
             raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
                               f"({', '.join(roots)}); {HOW_TO_ALLOW}")
         if stat.S_ISDIR(st.st_mode):
@@ -106,30 +106,6 @@ def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
         return _read_packaged(fd, on_disk, inner, resolved, MAX_FILE_BYTES)
     finally:
         os.close(fd)
-
-
-def _opened_path(fd: int, path: str, st: os.stat_result) -> str:
-    """The real path of the file descriptor `fd` holds (opened from `path`): from the
-    kernel where it says (Linux /proc, macOS F_GETPATH), else `path`'s real path when it is
-    still that same file (device and inode), else a path no root contains."""
-    proc = f"/proc/self/fd/{fd}"
-    if os.path.islink(proc):
-        return os.readlink(proc)
-    try:
-        import fcntl
-
-        getpath = getattr(fcntl, "F_GETPATH", None)
-        if getpath is not None:
-            raw = fcntl.fcntl(fd, getpath, b"\0" * 1024)
-            return os.fsdecode(raw.split(b"\0", 1)[0])
-    except (ImportError, OSError):
-        pass
-    real = os.path.realpath(path)
-    try:
-        now = os.stat(real)
-    except OSError:
-        return "\0"
-    return real if (now.st_dev, now.st_ino) == (st.st_dev, st.st_ino) else "\0"
 
 
 def _read_fd(fd: int, path: str, limit: int) -> bytes:
