@@ -13,12 +13,20 @@
    same image, on every corpus profile the auto bake gives a 1D texture; twice over: the same
    file (pixels and metadata: the same bytes, which is checked) and the pixels alone
    (``bake_vs_write`` in the JSON line; ``--bake-vs-write`` runs this part alone).
+4. The reading between the stored angles: the flux of analytic beams (Gaussians of sigma 2.5
+   to 20 degrees, rotational, and an elongated one on 15-degree planes) sampled on vertical
+   grids of 0.5 to 10 degrees, read bilinearly (``linear``, what a texture lookup sees) and
+   with the monotone cubic (``cubic``): relative error against the analytic flux and the
+   time it takes, with the beam angle's error beside it; and on every corpus profile how far
+   the two readings' fluxes are apart (``interpolation`` in the JSON line;
+   ``--interpolation`` runs this part alone).
 
 Writes ``results/flux_*.csv``, ``results/bake_*.csv`` and PNG charts (matplotlib, the
 ``chart`` extra) into ``benchmarks/results/``; the last line of output is one JSON object with
 the headline figures.
 
-    .venv/bin/python benchmarks/accuracy_vs_speed.py [--quick] [--bake-vs-write] [--out DIR]
+    .venv/bin/python benchmarks/accuracy_vs_speed.py [--quick] [--bake-vs-write]
+        [--interpolation] [--out DIR]
 """
 
 from __future__ import annotations
@@ -42,7 +50,7 @@ import numpy as np
 import usdies
 from usdies import PhotometricProfile, make_profile
 from usdies.bake import DEFAULT_TOLERANCE, choose_bake
-from usdies.photometry import luminous_flux
+from usdies.photometry import beam_angles, luminous_flux
 
 ROOT = Path(__file__).resolve().parent.parent
 CORPUS = ROOT.parent / "shared" / "photometry" / "corpus"
@@ -327,11 +335,238 @@ def charts(out: Path, analytic: list[dict[str, Any]], corpus: list[dict[str, Any
     return written
 
 
+# -- 4. the reading between the stored angles: linear against cubic ---------------------------
+SIGMAS = (2.5, 5.0, 10.0, 20.0)
+"""Gaussian beam widths (sigma, degrees) of the interpolation chart: narrow spots to floods."""
+STEPS = (0.5, 1.0, 2.5, 5.0, 10.0)
+"""Vertical grid spacings (degrees) the beams are sampled on."""
+ELONGATED_SIGMA = 8.0
+"""The non-rotational beam's width parameter: its sigma is 8 / sqrt(1.6) = 6.3 degrees in the
+C0-C180 plane and 8 / sqrt(0.4) = 12.6 degrees in the C90-C270 plane."""
+
+
+def _rotational_truth(sigma: float) -> float:
+    """Flux of 1000 exp(-gamma^2 / 2 sigma^2), lumens (adaptive quadrature)."""
+    from scipy import integrate
+
+    s = math.radians(sigma)
+    return 2 * math.pi * 1000 * integrate.quad(
+        lambda g: math.exp(-0.5 * (g / s) ** 2) * math.sin(g), 0, math.pi,
+        points=[k * s for k in range(1, 14) if k * s < math.pi], limit=400,
+        epsabs=0, epsrel=1e-12)[0]
+
+
+def _elongated(c: float, g: float) -> float:
+    """1000 exp(-gamma^2 (1 + 0.6 cos 2C) / 2 sigma^2), C and gamma in radians."""
+    s = math.radians(ELONGATED_SIGMA)
+    return 1000 * math.exp(-g * g * (1 + 0.6 * math.cos(2 * c)) / (2 * s * s))
+
+
+def _elongated_truth() -> float:
+    from scipy import integrate
+
+    # by symmetry a quarter of C; the beam is negligible past 60 degrees
+    return 4 * integrate.dblquad(lambda g, c: _elongated(c, g) * math.sin(g), 0, math.pi / 2,
+                                 0, math.pi, epsabs=0, epsrel=1e-11)[0]
+
+
+def interpolation_beams(steps: tuple[float, ...]) \
+        -> list[tuple[str, float, float, PhotometricProfile, float, str, float]]:
+    """(beam, sigma, grid step, profile, true flux, plane, its sigma) for each analytic beam
+    and vertical grid spacing: Gaussians of every sigma (rotational), and an elongated
+    Gaussian on 15-degree planes (a bilateral 0-180 set), its beam angles read in the C0-C180
+    plane, where its sigma is 8 / sqrt(1.6) degrees."""
+    out = []
+    for sigma in SIGMAS:
+        truth = _rotational_truth(sigma)
+        for step in steps:
+            v = np.arange(0.0, 180.0 + step / 2, step)
+            row = 1000 * np.exp(-0.5 * (v / sigma) ** 2)
+            out.append((f"gauss-{sigma:g}", sigma, step, make_profile(v, [0], row[None, :]),
+                        truth, "c0_c180", sigma))
+    truth = _elongated_truth()
+    h = np.arange(0.0, 180.1, 15.0)
+    for step in steps:
+        v = np.arange(0.0, 180.0 + step / 2, step)
+        table = [[_elongated(math.radians(c), math.radians(g)) for g in v] for c in h]
+        out.append((f"elongated-{ELONGATED_SIGMA:g}", ELONGATED_SIGMA, step,
+                    make_profile(v, h, table), truth, "c0_c180",
+                    ELONGATED_SIGMA / math.sqrt(1.6)))
+    return out
+
+
+def interpolation_rows(steps: tuple[float, ...], repeat: int) -> list[dict[str, Any]]:
+    """Flux (and beam angle) of each analytic beam read linearly and cubically: relative error
+    against the analytic truth and the time the flux takes (median of `repeat` calls)."""
+    rows = []
+    for name, sigma, step, p, truth, plane, plane_sigma in interpolation_beams(steps):
+        beam_truth = 2 * plane_sigma * math.sqrt(2 * math.log(2))
+        field_truth = 2 * plane_sigma * math.sqrt(2 * math.log(10))
+        for interp in ("linear", "cubic"):
+            t, r = timed(lambda p=p, i=interp: luminous_flux(p, interpolation=i), repeat=repeat)
+            b = getattr(beam_angles(p, interpolation=interp), plane)
+            f = getattr(beam_angles(p, 0.1, interpolation=interp), plane)
+            rows.append({"beam": name, "sigma": sigma, "step": step, "step_over_sigma":
+                         step / sigma, "interpolation": interp, "seconds": t,
+                         "value": r.value, "reference": truth,
+                         "rel_error": (r.value - truth) / truth,
+                         "rel_estimate": r.error / truth, "plane": plane,
+                         "beam_deg": b, "beam_rel_error": None if b is None
+                         else b / beam_truth - 1,
+                         "field_deg": f, "field_rel_error": None if f is None
+                         else f / field_truth - 1})
+    return rows
+
+
+def interpolation_corpus(profiles: list[tuple[str, PhotometricProfile]],
+                         repeat: int) -> list[dict[str, Any]]:
+    """On every corpus profile: the exact flux of either reading and its time."""
+    rows = []
+    for name, p in profiles:
+        tl, lin = timed(lambda p=p: luminous_flux(p), repeat=repeat)
+        tc, cub = timed(lambda p=p: luminous_flux(p, interpolation="cubic"), repeat=repeat)
+        rows.append({"profile": name, "type": p.photometric_type.name,
+                     "symmetry": p.symmetry.value, "values": int(p.candela.size),
+                     "linear": lin.value, "cubic": cub.value, "cubic_error": cub.error,
+                     "rel_diff": cub.value / lin.value - 1 if lin.value else 0.0,
+                     "linear_seconds": tl, "cubic_seconds": tc})
+    return rows
+
+
+def interpolation_summary(rows: list[dict[str, Any]],
+                          corpus: list[dict[str, Any]]) -> dict[str, Any]:
+    """The headline figures of part 4."""
+    def err(beam: str, step: float, interp: str, key: str) -> float | None:
+        for r in rows:
+            if r["beam"] == beam and r["step"] == step and r["interpolation"] == interp:
+                return None if r[key] is None else float(f"{r[key]:.3g}")
+        return None
+
+    beams = sorted({r["beam"] for r in rows}, key=[r["beam"] for r in rows].index)
+    steps = sorted({r["step"] for r in rows})
+    out: dict[str, Any] = {
+        key: {f"{b}@{s:g}": {"linear": err(b, s, "linear", key),
+                             "cubic": err(b, s, "cubic", key)} for b in beams for s in steps}
+        for key in ("rel_error", "beam_rel_error", "field_rel_error")}
+    for interp in ("linear", "cubic"):
+        t = [r["seconds"] for r in rows if r["interpolation"] == interp]
+        out[f"{interp}_us_median_analytic"] = round(statistics.median(t) * 1e6, 1)
+    if corpus:
+        d = [abs(r["rel_diff"]) for r in corpus]
+        worst = max(corpus, key=lambda r: abs(r["rel_diff"]))
+        out["corpus"] = {
+            "profiles": len(corpus),
+            "abs_rel_diff_median": float(np.median(d)),
+            "abs_rel_diff_p90": float(np.percentile(d, 90)),
+            "abs_rel_diff_max": float(max(d)),
+            "worst": worst["profile"],
+            "cubic_higher": sum(r["rel_diff"] > 0 for r in corpus),
+            "cubic_error_max_rel": max(r["cubic_error"] / r["cubic"] for r in corpus
+                                       if r["cubic"]),
+            "linear_us_median": round(statistics.median(r["linear_seconds"] for r in corpus)
+                                      * 1e6, 1),
+            "cubic_us_median": round(statistics.median(r["cubic_seconds"] for r in corpus)
+                                     * 1e6, 1),
+            "cubic_ms_max": round(max(r["cubic_seconds"] for r in corpus) * 1e3, 2),
+        }
+    return out
+
+
+def interpolation_chart(out: Path, rows: list[dict[str, Any]],
+                        corpus: list[dict[str, Any]]) -> list[str]:
+    """flux_interpolation.png: per beam, the relative flux error of either reading against
+    its cost over the grid spacings (the flux chart's style), then all beams against
+    step / sigma, then the corpus' spread between the two readings."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from matplotlib.ticker import NullFormatter
+    except ImportError:
+        return []
+    beams = sorted({r["beam"] for r in rows}, key=[r["beam"] for r in rows].index)
+    panels = len(beams) + 2
+    cols = math.ceil(panels / 2)
+    fig, axes = plt.subplots(2, cols, figsize=(4.2 * cols, 7.4))
+    style = {"linear": ("o--", "tab:red"), "cubic": ("s-", "tab:blue")}
+    times = [r["seconds"] * 1e3 for r in rows]
+    span = (min(times) / 1.5, max(times) * 1.5)
+    for ax, beam in zip(axes.flat, beams, strict=False):
+        for interp in ("linear", "cubic"):
+            rs = sorted((r for r in rows if r["beam"] == beam and r["interpolation"] == interp),
+                        key=lambda r: r["step"])
+            mark, colour = style[interp]
+            ax.loglog([r["seconds"] * 1e3 for r in rs],
+                      [max(abs(r["rel_error"]), 1e-9) for r in rs], mark, color=colour,
+                      label=interp, markersize=5)
+            if interp == "linear":
+                for r in rs:
+                    ax.annotate(f"{r['step']:g} deg", (r["seconds"] * 1e3,
+                                                      max(abs(r["rel_error"]), 1e-9)),
+                                fontsize=7, textcoords="offset points", xytext=(4, 3))
+        sigma = next(r["sigma"] for r in rows if r["beam"] == beam)
+        ax.set_title(f"{beam} (sigma {sigma:g} deg)" if beam.startswith("gauss")
+                     else f"elongated, sigma {sigma / math.sqrt(1.6):.1f} to "
+                          f"{sigma / math.sqrt(0.4):.1f} deg, 15-deg planes", fontsize=9)
+        ax.set_xlabel("flux time per profile (ms)")
+        ax.set_ylabel("|relative flux error| vs analytic")
+        ax.set_xlim(*span)
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.grid(True, which="both", alpha=0.3)
+    axes.flat[0].legend(fontsize=8)
+    ax = axes.flat[len(beams)]
+    for interp in ("linear", "cubic"):
+        rs = sorted((r for r in rows if r["interpolation"] == interp and
+                     r["beam"].startswith("gauss")), key=lambda r: r["step_over_sigma"])
+        mark, colour = style[interp]
+        ax.loglog([r["step_over_sigma"] for r in rs],
+                  [max(abs(r["rel_error"]), 1e-9) for r in rs], mark, color=colour,
+                  label=f"{interp} (Gaussians)", markersize=4)
+    ax.axvline(1.0, color="grey", linestyle=":")
+    ax.set_xlabel("grid step / beam sigma")
+    ax.set_ylabel("|relative flux error| vs analytic")
+    ax.set_title("all Gaussian beams: the error follows step / sigma", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax = axes.flat[len(beams) + 1]
+    if corpus:
+        d = np.sort([max(abs(r["rel_diff"]), 1e-9) for r in corpus])
+        ax.semilogx(d, np.arange(1, d.size + 1) / d.size, "-", color="black")
+        ax.set_xlabel("|cubic / linear flux - 1|")
+        ax.set_ylabel("fraction of corpus profiles")
+        ax.set_title(f"corpus: {d.size} profiles, the two readings' fluxes", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    for extra in list(axes.flat)[panels:]:
+        extra.axis("off")
+    fig.suptitle("Flux read bilinearly (texture lookups) or with the monotone cubic: error "
+                 "against cost and against grid spacing")
+    fig.tight_layout()
+    p = out / "flux_interpolation.png"
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    return [p.name]
+
+
+def interpolation_part(out: Path, profiles: list[tuple[str, PhotometricProfile]],
+                       quick: bool) -> tuple[dict[str, Any], list[str]]:
+    """Part 4: rows, CSVs, chart and summary."""
+    steps = (1.0, 2.5, 5.0, 10.0) if quick else STEPS
+    rows = interpolation_rows(steps, 3 if quick else 7)
+    corpus = interpolation_corpus(profiles, 1 if quick else 3)
+    write_csv(out / "flux_interpolation.csv", rows)
+    if corpus:
+        write_csv(out / "flux_interpolation_corpus.csv", corpus)
+    return interpolation_summary(rows, corpus), interpolation_chart(out, rows, corpus)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer sample counts and 2D sizes")
     ap.add_argument("--bake-vs-write", action="store_true",
                     help="only the side-by-side 1D bake against its bare image write")
+    ap.add_argument("--interpolation", action="store_true",
+                    help="only the linear against cubic reading (analytic beams, corpus)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -343,6 +578,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps({"benchmark": "accuracy_vs_speed",
                           "bake_vs_write": bake_against_write(profiles, 7 if args.quick
                                                               else 15)}))
+        return 0
+    if args.interpolation:
+        summary, written = interpolation_part(args.out, corpus_profiles(), args.quick)
+        print(json.dumps({"benchmark": "accuracy_vs_speed", "interpolation": summary,
+                          "charts": written}))
         return 0
     sizes = [2 ** k for k in range(8, 21, 2 if args.quick else 1)]
     analytic: list[dict[str, Any]] = []
@@ -357,11 +597,12 @@ def main(argv: list[str] | None = None) -> int:
         corpus += flux_rows(name, p, luminous_flux(p).value, sizes, "corpus")
     sweep, choices = bake_sweep(profiles, args.quick)
     versus_write = bake_against_write(profiles, 7 if args.quick else 15)
+    interp, interp_charts = interpolation_part(args.out, profiles, args.quick)
     write_csv(args.out / "flux_analytic.csv", analytic)
     write_csv(args.out / "flux_corpus.csv", corpus)
     write_csv(args.out / "bake_sweep.csv", sweep)
     write_csv(args.out / "bake_auto_choices.csv", choices)
-    written = charts(args.out, analytic, corpus, sweep, choices)
+    written = charts(args.out, analytic, corpus, sweep, choices) + interp_charts
     exact_us = [r["seconds"] * 1e6 for r in corpus if r["method"] == "exact"]
     sobol_big = [r for r in corpus if r["method"] == "sobol" and r["samples"] >= 1_000_000]
     # sampled results judged against the exact integral of the same interpolant
@@ -387,6 +628,7 @@ def main(argv: list[str] | None = None) -> int:
         "auto_bake_layouts": {k: sum(c["layout"] == k for c in choices) for k in ("1d", "2d")},
         "auto_bake_1d_ms_with_write_median": round(statistics.median(one_d), 3),
         "bake_vs_write": versus_write,
+        "interpolation": interp,
         "charts": written,
     }
     print(json.dumps(headline))

@@ -165,9 +165,20 @@ def test_beam_and_field_angles_of_a_gaussian_spot() -> None:
     assert field.c0_c180 == pytest.approx(2 * sigma * math.sqrt(math.log(10)), abs=0.01)
 
 
-def test_batwing_has_no_beam_angle() -> None:
+def test_batwing_is_measured_about_its_peak() -> None:
+    """Hand-read: the lobe peaks at 30 degrees (100 cd) with 10 cd at nadir. The beam runs
+    from its maximum outwards to 50 cd: at 60 degrees (a stored value) on one side; on the
+    nadir side, where the monotone cubic has flat tops at 0 and 30 degrees,
+    10 + 90 (3 t^2 - 2 t^3) = 50 at gamma = 30 t; the bilinear reading crosses at 13 1/3."""
     p = make_profile([0, 30, 60, 90], [0], [[10, 100, 50, 0]])
-    assert beam_angles(p).c0_c180 is None
+    b = beam_angles(p)
+    t = float(np.roots([-2.0, 3.0, 0.0, -4.0 / 9.0])[1].real)
+    assert 0 < t < 1 and 3 * t * t - 2 * t ** 3 == pytest.approx(4 / 9, abs=1e-14)
+    assert b.c0_c180_axis == 30.0 and b.c0_c180_peak == 100.0
+    assert b.c0_c180_edges == pytest.approx((30 * t, 60.0), abs=1e-9)
+    assert b.c0_c180 == pytest.approx(60 - 30 * t, abs=1e-9) and b.c90_c270 == b.c0_c180
+    lin = beam_angles(p, interpolation="linear")
+    assert lin.c0_c180_edges == pytest.approx((40 / 3, 60.0), abs=1e-9)
 
 
 # -- types A and B ------------------------------------------------------------------------------

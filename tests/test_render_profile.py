@@ -213,7 +213,9 @@ def test_render_type_b(tmp_path: Path) -> None:
     out = tmp_path / "flood.png"
     fig = render_profile(flood, out, size=(1000, 500))
     assert_figures(fig, flood, out)
-    assert fig.beam_c0_c180 is None                  # off nadir: no beam centred there
+    # aimed off nadir, the beam is measured about its own axis (the IES/CIE rule): the
+    # Gaussian's full width at half maximum, 2 x 15 x sqrt(2 ln 2) degrees
+    assert fig.beam_c0_c180 == pytest.approx(2 * 15 * np.sqrt(2 * np.log(2)), rel=3e-3)
     assert fig.field_c90_c270 is not None
     assert_image(out, (1000, 500))
 

@@ -30,6 +30,13 @@ per profile; the directions once per process), so each size and depth costs O(10
 profile's integrals and that view are computed in blocks of rows, in time and memory that grow
 with the candela table, and the 2D texels row block by row block from each axis located once.
 
+The profile is read between its stored angles bilinearly (the default, ``interpolation=
+"linear"``: what every other figure of usdies and mask mode's flux assume) or, asked for, with
+the monotone cubic of :func:`usdies.photometry.intensity_at` (``"cubic"``): the texels then
+sample the cubic, the errors are measured against it, the flux and the 1D maximum are its own,
+and the image says so in ``usdies:interpolation`` (linear bakes carry no such key, so their
+bytes are what they always were).
+
 Images are written through OpenImageIO: uint8 and uint16 as PNG, half and float as OpenEXR,
 and a mip-mapped ``.tx`` through OpenImageIO's texture maker when the path asks for it.
 """
@@ -54,7 +61,11 @@ from ._version import __version__
 from .errors import UsdiesError
 from .photometry import (
     _c_integral,
+    _Cubic,
+    _cubic_at,
+    _cubic_grid,
     _exact,
+    _is_cubic,
     _plane_grid,
     _row_blocks,
     as_type_c,
@@ -64,6 +75,7 @@ from .photometry import (
     luminous_flux,
     mean_over_c,
     resampling_error,
+    tilt_factor,
 )
 from .profile import FloatArray, PhotometricProfile, readonly
 
@@ -150,6 +162,10 @@ class BakeResult:
     tolerance asked for cannot be reached (by any texture the bake makes, or at the forced size
     or depth) and the error of the texture written, the most accurate one, instead (also in
     the image's ``usdies:unreachable`` metadata)."""
+    interpolation: str = "linear"
+    """The reading of the profile baked, and measured against: ``linear`` (bilinear, the
+    default) or ``cubic`` (see :func:`usdies.photometry.intensity_at`); `flux`,
+    `max_intensity` and the errors are those of that reading."""
 
     @property
     def met_tolerance(self) -> bool:
@@ -450,21 +466,79 @@ class _Evaluator1D:
         return float((dev * lit).max()) / self.peak
 
 
+def _cubic_curve_max(field: _Cubic) -> float:
+    """The largest mean over C of a type C profile's cubic reconstruction, candela: at the
+    stored vertical angles and the 1D error's test directions (the mean of several planes'
+    cubics may peak between the stored angles), the value a 1D texel of 1 stands for."""
+    g, _ = _test_rows()
+    return float(max(field.c_mean(field.v).max(), field.c_mean(g).max()))
+
+
+def _plane_stats_cubic(profile: PhotometricProfile, field: _Cubic,
+                       g: FloatArray) -> tuple[float, FloatArray, FloatArray, FloatArray,
+                                               FloatArray]:
+    """:func:`_plane_stats` of the cubic reconstruction: each plane's cubic along the vertical
+    angles at the test directions `g`, in blocks of directions."""
+    wc, wrap = _plane_weights(profile)
+    rows = profile.candela.shape[0]
+    w = wc[:rows].copy()
+    if wrap:
+        w[0] += wc[-1]                               # the closing plane is the first one
+    s1, s2 = np.empty(g.size), np.empty(g.size)
+    hi, lo = np.empty(g.size), np.empty(g.size)
+    for i, j in _row_blocks(g.size, field.ext_x.size):
+        planes = field.rows_at(g[i:j])[:, field.off:field.off + rows]
+        s1[i:j] = planes @ w
+        s2[i:j] = (planes * planes) @ w
+        hi[i:j] = planes.max(axis=1)
+        lo[i:j] = planes.min(axis=1)
+    return float(wc.sum()), s1, s2, hi, lo
+
+
+class _Evaluator1DCubic(_Evaluator1D):
+    """:class:`_Evaluator1D` of the cubic reconstruction: the texels hold the mean over C of
+    the cubic at their centres, and the error is measured against each plane's cubic."""
+
+    def __init__(self, profile: PhotometricProfile, field: _Cubic,
+                 peak: float | None = None) -> None:
+        self.field = field
+        self.nodes = profile.vertical_angles
+        self.peak = profile.max_candela if peak is None else peak
+        self.curve_max = _cubic_curve_max(field)
+        self.g, self.sin = _test_rows()
+        self.curve_g = field.c_mean(self.g)
+        self.w_total, self.s1, self.s2, self.row_max, self.row_min = _plane_stats_cubic(
+            profile, field, self.g)
+        self.threshold = _LIT * self.peak
+        self.lit = self.row_max > self.threshold
+
+    def _curve_at(self, g: FloatArray) -> FloatArray:
+        return self.curve_g if g is self.g else self.field.c_mean(g)
+
+
 class _Evaluator2D:
     """Error of lat-long textures against the full profile at stratified random directions:
     one jittered point in each cell of a (gamma, C) grid, weighted by sin(gamma), from a fixed
     seed (the same profile always gets the same figures)."""
 
-    def __init__(self, profile: PhotometricProfile, peak: float | None = None) -> None:
+    def __init__(self, profile: PhotometricProfile, peak: float | None = None,
+                 field: _Cubic | None = None) -> None:
         self.g, self.c, self.sin = _test_directions()
-        self.truth = intensity_at(profile, self.c, self.g)
+        self.field = field
+        if field is None:
+            self.truth = intensity_at(profile, self.c, self.g)
+        else:
+            self.truth = _cubic_at(field, self.c, self.g) * tilt_factor(profile, 0.0)
         self.peak = profile.max_candela if peak is None else peak
         self.profile = profile
         self._lookups: dict[tuple[int, int], tuple[Any, ...]] = {}
 
     def texels(self, shape: int | tuple[int, int]) -> FloatArray:
         h, w = (shape, 2 * shape) if isinstance(shape, int) else shape
-        out = intensity_grid(self.profile, _centres(w, 360.0), _centres(h, 180.0))
+        if self.field is None:
+            out = intensity_grid(self.profile, _centres(w, 360.0), _centres(h, 180.0))
+        else:
+            out = _cubic_grid(self.field, _centres(w, 360.0), _centres(h, 180.0))
         out /= self.peak
         return out
 
@@ -512,26 +586,29 @@ def _check(profile: PhotometricProfile, converted: PhotometricProfile | None = N
 
 def choose_bake(profile: PhotometricProfile, *, layout: str = "auto",
                 tolerance: float = DEFAULT_TOLERANCE, size: int | None = None,
-                dtype: str | None = None,
-                dtypes: tuple[str, ...] = DTYPES) -> tuple[BakeChoice, FloatArray]:
+                dtype: str | None = None, dtypes: tuple[str, ...] = DTYPES,
+                interpolation: str = "linear") -> tuple[BakeChoice, FloatArray]:
     """The texture :func:`bake_profile` would write, and its texels (0..1 before quantising).
 
     Candidates are tried in order of their byte size (ties: fewer texels first); the first whose
     reconstruction error is within `tolerance` wins. When none is, the most accurate one is
     returned, with `unreachable` saying so (its error says by how much the tolerance was
     missed); a 2D tolerance that even the largest textures miss is not searched for among the
-    others (see :func:`bake_profile`).
+    others (see :func:`bake_profile`). `interpolation` is the reading of the profile the
+    texels sample and the errors are measured against (see :func:`bake_profile`).
     """
-    converted, peak = _converted(profile)
+    cubic = _is_cubic(interpolation)
+    converted, peak = _converted(profile, interpolation)
     return _choose(converted, layout=layout, tolerance=tolerance, size=size, dtype=dtype,
-                   dtypes=dtypes, peak=peak)
+                   dtypes=dtypes, peak=peak, field=_Cubic(converted) if cubic else None)
 
 
-def _converted(profile: PhotometricProfile) -> tuple[PhotometricProfile, float]:
-    """The type C profile to bake (`profile` itself, or its type A/B data resampled), checked
-    to hold light, and its peak candela."""
+def _converted(profile: PhotometricProfile,
+               interpolation: str = "linear") -> tuple[PhotometricProfile, float]:
+    """The type C profile to bake (`profile` itself, or its type A/B data resampled, read with
+    `interpolation`), checked to hold light, and its peak candela."""
     peak = _check(profile)
-    converted = as_type_c(profile)
+    converted = as_type_c(profile, interpolation=interpolation)
     if converted is not profile:
         peak = _check(profile, converted)
     return converted, peak
@@ -548,9 +625,11 @@ texture counts as reaching it too (the same error to within rounding)."""
 
 def _choose(profile: PhotometricProfile, *, layout: str, tolerance: float, size: int | None,
             dtype: str | None, dtypes: tuple[str, ...], peak: float | None = None,
-            curve: FloatArray | None = None) -> tuple[BakeChoice, FloatArray]:
+            curve: FloatArray | None = None,
+            field: _Cubic | None = None) -> tuple[BakeChoice, FloatArray]:
     """choose_bake for a type C profile that holds light (`peak`: its peak candela and `curve`
-    its :func:`mean_over_c`, when the caller has them)."""
+    its :func:`mean_over_c`, when the caller has them); with `field`, its cubic
+    reconstruction, of that reading."""
     if layout not in LAYOUTS:
         raise ValueError(f"layout must be one of {', '.join(LAYOUTS)}, not {layout!r}")
     if dtype is not None and dtype not in DTYPES:
@@ -558,14 +637,15 @@ def _choose(profile: PhotometricProfile, *, layout: str, tolerance: float, size:
     allowed = (dtype,) if dtype is not None else dtypes
     forced = size is not None or dtype is not None
     if layout in ("auto", "1d"):
-        ev1 = _Evaluator1D(profile, peak, curve)
+        ev1 = _Evaluator1D(profile, peak, curve) if field is None else \
+            _Evaluator1DCubic(profile, field, peak)
         floor = ev1.error(None)
         if layout == "1d" or floor <= tolerance:
             sizes = (size,) if size is not None else _SIZES_1D
             best = _search(_Sizes(ev1, tolerance), sizes, allowed, "1d")
             if layout == "1d" or best[0].error <= tolerance:
                 return _noted(best, tolerance, forced, layout)
-    ev2 = _Evaluator2D(profile, peak)
+    ev2 = _Evaluator2D(profile, peak, field)
     heights = (size,) if size is not None else _HEIGHTS_2D
     best = _search(_Sizes(ev2, tolerance), heights, allowed, "2d")
     if best[0].error <= tolerance or size is not None:
@@ -690,7 +770,8 @@ _SUFFIX = {"uint8": ".png", "uint16": ".png", "half": ".exr", "float": ".exr"}
 
 def bake_profile(profile: PhotometricProfile, path: str | os.PathLike[str], *,
                  layout: str = "auto", tolerance: float = DEFAULT_TOLERANCE,
-                 size: int | None = None, dtype: str | None = None) -> BakeResult:
+                 size: int | None = None, dtype: str | None = None,
+                 interpolation: str = "linear") -> BakeResult:
     """Bake `profile` into a texture at `path` (see the module notes for layouts and errors).
 
     Args:
@@ -701,6 +782,12 @@ def bake_profile(profile: PhotometricProfile, path: str | os.PathLike[str], *,
         tolerance: largest RMS reconstruction error, fraction of the peak candela.
         size: force the texel count (1D) or the height (2D; width is twice it).
         dtype: force ``uint8``, ``uint16``, ``half`` or ``float``.
+        interpolation: the reading of the profile between its stored angles that the texels
+            sample, the errors are measured against and the flux integrates: ``linear``
+            (bilinear, the default: what mask mode's flux and every renderer target but
+            ``cycles`` assume) or ``cubic`` (the monotone cubic of
+            :func:`usdies.photometry.intensity_at`, closer to a smooth beam on a coarse grid;
+            the image's metadata then says ``usdies:interpolation = cubic``).
 
     The same inputs give the same bytes; the file is written atomically.
 
@@ -710,7 +797,8 @@ def bake_profile(profile: PhotometricProfile, path: str | os.PathLike[str], *,
     say 1e-12) is not searched for at every size: the most accurate texture tried is baked and
     `BakeResult.unreachable` says so.
     """
-    job = _prepare(profile, path, layout=layout, tolerance=tolerance, size=size, dtype=dtype)
+    job = _prepare(profile, path, layout=layout, tolerance=tolerance, size=size, dtype=dtype,
+                   interpolation=interpolation)
     _write_image(job.result.path, job.texels, job.result.dtype, job.meta)
     return job.result
 
@@ -729,9 +817,13 @@ class _Job:
 
 
 def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layout: str,
-             tolerance: float, size: int | None, dtype: str | None) -> _Job:
+             tolerance: float, size: int | None, dtype: str | None,
+             interpolation: str = "linear") -> _Job:
     """Everything :func:`bake_profile` does but the write (the benchmarks write the same image
     with OpenImageIO alone beside it)."""
+    if _is_cubic(interpolation):
+        return _prepare_cubic(profile, path, layout=layout, tolerance=tolerance, size=size,
+                              dtype=dtype)
     target = os.fspath(path)
     suffix = os.path.splitext(target)[1].lower()
     allowed = {".png": ("uint8", "uint16"), ".exr": ("half", "float")}.get(suffix, DTYPES)
@@ -744,8 +836,6 @@ def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layou
     curve = None if c_int is None else c_int / (2.0 * math.pi)      # mean_over_c
     choice, texels = _choose(converted, layout=layout, tolerance=tolerance, size=size,
                              dtype=dtype, dtypes=allowed, peak=peak, curve=curve)
-    if suffix not in (".png", ".exr", ".tx"):
-        target += _SUFFIX[choice.dtype]
     flux = (luminous_flux(profile) if c_int is None else _exact(profile, 0.0, c_int)).value
     resampled = None
     if converted is not profile:
@@ -753,6 +843,38 @@ def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layou
     max_int = peak
     if choice.layout == "1d":
         max_int = float((mean_over_c(converted) if curve is None else curve).max())
+    return _job(profile, target, suffix, choice, texels, tolerance=tolerance, max_int=max_int,
+                flux=flux, resampled=resampled, interpolation="linear")
+
+
+def _prepare_cubic(profile: PhotometricProfile, path: str | os.PathLike[str], *, layout: str,
+                   tolerance: float, size: int | None, dtype: str | None) -> _Job:
+    """:func:`_prepare` of the cubic reconstruction: the texels sample it, the errors are
+    measured against it and the flux and the 1D maximum are its own."""
+    target = os.fspath(path)
+    suffix = os.path.splitext(target)[1].lower()
+    allowed = {".png": ("uint8", "uint16"), ".exr": ("half", "float")}.get(suffix, DTYPES)
+    if dtype is not None and dtype not in allowed:
+        raise UsdiesError(f"{target}: a {suffix} file cannot hold {dtype} texels")
+    converted, peak = _converted(profile, "cubic")
+    field = _Cubic(converted)
+    choice, texels = _choose(converted, layout=layout, tolerance=tolerance, size=size,
+                             dtype=dtype, dtypes=allowed, peak=peak, field=field)
+    flux = luminous_flux(profile, interpolation="cubic").value
+    resampled = None
+    if converted is not profile:
+        resampled = resampling_error(profile, converted, interpolation="cubic").rms
+    max_int = _cubic_curve_max(field) if choice.layout == "1d" else peak
+    return _job(profile, target, suffix, choice, texels, tolerance=tolerance, max_int=max_int,
+                flux=flux, resampled=resampled, interpolation="cubic")
+
+
+def _job(profile: PhotometricProfile, target: str, suffix: str, choice: BakeChoice,
+         texels: FloatArray, *, tolerance: float, max_int: float, flux: float,
+         resampled: float | None, interpolation: str) -> _Job:
+    """The bake's result and metadata, the image's path given its suffix."""
+    if suffix not in (".png", ".exr", ".tx"):
+        target += _SUFFIX[choice.dtype]
     meta = {
         "usdies:version": __version__,
         "usdies:layout": choice.layout,
@@ -769,9 +891,11 @@ def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layou
     }
     if choice.unreachable is not None:
         meta["usdies:unreachable"] = choice.unreachable
+    if interpolation != "linear":      # linear bakes keep the bytes they always had
+        meta["usdies:interpolation"] = interpolation
     return _Job(BakeResult(target, choice.layout, choice.width, choice.height, choice.dtype,
                            max_int, choice.error, choice.max_error, tolerance, flux, resampled,
-                           choice.unreachable), texels, meta)
+                           choice.unreachable, interpolation), texels, meta)
 
 
 def _pixels(texels: FloatArray) -> FloatArray:
