@@ -20,6 +20,7 @@ from .formats import (
     write_profile,
 )
 from .photometry import (
+    INTERPOLATIONS,
     BeamAngles,
     FluxResult,
     beam_angles,
@@ -66,6 +67,7 @@ _register_usd_schema()
 
 __all__ = [
     "FORMATS",
+    "INTERPOLATIONS",
     "BakeChoice",
     "BakeResult",
     "BeamAngles",
