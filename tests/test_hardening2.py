@@ -293,6 +293,20 @@ def test_outside_the_roots_says_nothing_of_what_the_file_is(tmp_path: Path) -> N
 
 
 # -- 8. check-then-open races ----------------------------------------------------------------------
+def swapping(link: Path, inside: Path, outside: Path) -> subprocess.Popen[bytes]:
+    """A process that points the symlink `link` at `inside` and `outside` in turn, as fast as
+    it can, for 20 s (kill it when done)."""
+    swap = ("import os, sys, time\n"
+            "a, b, link = sys.argv[1:4]\n"
+            "end = time.monotonic() + 20\n"
+            "i = 0\n"
+            "while time.monotonic() < end:\n"
+            "    os.symlink(a if i % 2 else b, link + '.swap')\n"
+            "    os.replace(link + '.swap', link)\n"
+            "    i += 1\n")
+    return subprocess.Popen([sys.executable, "-c", swap, str(inside), str(outside), str(link)])
+
+
 def test_a_symlink_swapped_while_reading_never_reads_outside(tmp_path: Path) -> None:
     from usdies.errors import UsdiesError
     from usdies.usd.assets import read_asset
@@ -304,17 +318,7 @@ def test_a_symlink_swapped_while_reading_never_reads_outside(tmp_path: Path) -> 
     (outside / "secret.ies").write_bytes(b"SECRET")
     link = inside / "spot.ies"
     link.symlink_to(inside / "real.ies")
-    swap = ("import os, sys, time\n"
-            "a, b, link = sys.argv[1:4]\n"
-            "end = time.monotonic() + 20\n"
-            "i = 0\n"
-            "while time.monotonic() < end:\n"
-            "    tmp = link + '.swap'\n"
-            "    os.symlink(a if i % 2 else b, tmp)\n"
-            "    os.replace(tmp, link)\n"
-            "    i += 1\n")
-    swapper = subprocess.Popen([sys.executable, "-c", swap, str(inside / "real.ies"),
-                                str(outside / "secret.ies"), str(link)])
+    swapper = swapping(link, inside / "real.ies", outside / "secret.ies")
     try:
         got = {"inside": 0, "refused": 0, "leaked": 0}
         for _ in range(4000):
@@ -440,16 +444,7 @@ def test_a_tilt_file_swapped_for_a_link_outside_is_never_read() -> None:
         (outside / "secret.tlt").write_text("1\n3\n0 45 90\n0.123 0.456 0.789\n")
         link = inside / "lamp.tlt"
         link.symlink_to(inside / "real.tlt")
-        swap = ("import os, sys, time\n"
-                "a, b, link = sys.argv[1:4]\n"
-                "end = time.monotonic() + 20\n"
-                "i = 0\n"
-                "while time.monotonic() < end:\n"
-                "    os.symlink(a if i % 2 else b, link + '.swap')\n"
-                "    os.replace(link + '.swap', link)\n"
-                "    i += 1\n")
-        swapper = subprocess.Popen([sys.executable, "-c", swap, str(inside / "real.tlt"),
-                                    str(outside / "secret.tlt"), str(link)])
+        swapper = swapping(link, inside / "real.tlt", outside / "secret.tlt")
         seen = {"inside": 0, "ignored": 0, "leaked": 0}
         try:
             for _ in range(1500):

@@ -273,6 +273,19 @@ class _Reader:
         rep = self.rep
         lineno = 0
         version: str | None = None
+
+        def keyword(key: str, value: str, text: str, line: int) -> None:
+            """One keyword line: a [MORE] continues the keyword before it (joined once, at
+            the end); one with no keyword before it is a label, with a warning."""
+            if key != "MORE":
+                keywords.append((key, value))
+            elif keywords:
+                more.setdefault(len(keywords) - 1, []).append(value)
+            else:
+                rep.note("orphan-more", Severity.WARNING,
+                         "[MORE] with no keyword before it; kept as a label", line=line)
+                labels.append(text)
+
         for pos, lines in _header_blocks(self.data):
             if len(lines) == 1 and len(lines[0]) > MAX_LINE_CHARS:
                 rep.fail(f"header line longer than {MAX_LINE_CHARS} characters",
@@ -286,16 +299,8 @@ class _Reader:
                         text = decode_line(raw).strip()
                     close = text.find("]")
                     if close > 0:  # what _KEYWORD_RE matches, without the regex
-                        key, value = text[1:close].strip().upper(), text[close + 1:].strip()
-                        if key != "MORE":
-                            keywords.append((key, value))
-                        elif keywords:
-                            more.setdefault(len(keywords) - 1, []).append(value)
-                        else:
-                            rep.note("orphan-more", Severity.WARNING,
-                                     "[MORE] with no keyword before it; kept as a label",
-                                     line=lineno)
-                            labels.append(text)
+                        keyword(text[1:close].strip().upper(), text[close + 1:].strip(), text,
+                                lineno)
                         continue
                 m = _TILT_RE.match(raw)
                 if m:
@@ -310,17 +315,7 @@ class _Reader:
                 text = decode_line(raw).strip()
                 km = _KEYWORD_RE.match(text)
                 if km:
-                    key, value = km.group(1).strip().upper(), km.group(2).strip()
-                    if key == "MORE":
-                        if keywords:
-                            more.setdefault(len(keywords) - 1, []).append(value)
-                        else:
-                            rep.note("orphan-more", Severity.WARNING,
-                                     "[MORE] with no keyword before it; kept as a label",
-                                     line=lineno)
-                            labels.append(text)
-                    else:
-                        keywords.append((key, value))
+                    keyword(km.group(1).strip().upper(), km.group(2).strip(), text, lineno)
                     continue
                 if _NUMERIC_LINE_RE.match(raw) and len(raw.replace(b",", b" ").split()) >= 10:
                     rep.note("missing-tilt", Severity.WARNING,
