@@ -8,10 +8,13 @@ can never pass by silently testing nothing.
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
 import pytest
+
+import usdies
 
 ROOT = Path(__file__).resolve().parent.parent
 PHOTOMETRY = Path(os.environ.get("USDIES_PHOTOMETRY", ROOT.parent / "shared" / "photometry"))
@@ -28,6 +31,19 @@ def _files(folder: Path) -> list[Path]:
 def corpus_files() -> list[Path]:
     """Every photometric file of corpus/ and extra/ (empty when the corpus is missing)."""
     return _files(CORPUS) + _files(EXTRA)
+
+
+@functools.cache
+def readable_profiles() -> tuple[tuple[Path, usdies.PhotometricProfile], ...]:
+    """(path, profile) of every corpus file that reads (UsdiesError skipped), read once per
+    test session: profiles are frozen, so tests share them."""
+    out = []
+    for path in corpus_files():
+        try:
+            out.append((path, usdies.read_profile(path)))
+        except usdies.UsdiesError:
+            continue
+    return tuple(out)
 
 
 def require_corpus() -> Path:

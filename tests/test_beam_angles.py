@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from corpus import corpus_file, corpus_files, require_corpus
+from corpus import corpus_file, readable_profiles, require_corpus
 from scipy.optimize import brentq
 
 import usdies
@@ -248,11 +248,7 @@ def test_every_corpus_profile_gets_a_lobe_or_none() -> None:
     its edges on either side of its axis, within the plane."""
     require_corpus()
     count = 0
-    for path in corpus_files():
-        try:
-            p = usdies.read_profile(path)
-        except usdies.UsdiesError:
-            continue
+    for path, p in readable_profiles():
         if p.max_candela <= 0:
             continue
         b, f = beam_angles(p), beam_angles(p, 0.1)

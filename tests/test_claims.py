@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from corpus import corpus_files, require_corpus
+from corpus import readable_profiles, require_corpus
 from ies_text import ldt_text
 
 import usdies
@@ -151,11 +151,7 @@ def test_inspect_on_the_corpus_lists_the_files_whose_claims_are_wrong() -> None:
     require_corpus()
     flagged: dict[str, list[str]] = {}
     ldt_checked = 0
-    for f in corpus_files():
-        try:
-            p = usdies.read_profile(f)
-        except usdies.UsdiesError:
-            continue
+    for f, p in readable_profiles():
         found = check_claims(p)
         if p.eulumdat is not None and usdies.luminaire_flux(p):
             ldt_checked += 1

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from corpus import corpus_files, require_corpus
+from corpus import corpus_files, readable_profiles, require_corpus
 from scaling import python_lines
 from scipy import integrate
 from scipy.interpolate import PchipInterpolator
@@ -370,14 +370,8 @@ def test_linear_and_cubic_fluxes_on_the_corpus_stay_close() -> None:
     coarsest grids of narrow beams)."""
     require_corpus()
     diffs = []
-    for path in corpus_files():
-        if "corpus" not in path.parts[-3]:
-            continue
-        try:
-            p = usdies.read_profile(path)
-        except usdies.UsdiesError:
-            continue
-        if p.max_candela <= 0:
+    for path, p in readable_profiles():
+        if "corpus" not in path.parts[-3] or p.max_candela <= 0:
             continue
         lin = luminous_flux(p).value
         cub = luminous_flux(p, interpolation=CUBIC)
