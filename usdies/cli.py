@@ -148,28 +148,17 @@ def _cmd_inspect(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def _stage_list(args: argparse.Namespace, err: TextIO) -> list[str] | None:
     """The stages named on the command line, then those of --files-from
-    (:func:`usdies.farm.read_stage_list`; relative paths relative to the list file's folder;
-    '-' reads standard input, relative to the current folder); None (after a message) when
-    the list cannot be read or is empty."""
-    from .farm import read_stage_list
+    (:func:`usdies.farm.read_stage_list_file`); None (after a message) when the list cannot
+    be read or is empty."""
+    from .farm import read_stage_list_file
 
     stages = list(args.stages)
     if args.files_from:
-        name = "standard input" if args.files_from == "-" else args.files_from
         try:
-            if args.files_from == "-":
-                text = sys.stdin.read()
-            else:
-                with open(args.files_from, encoding="utf-8") as f:
-                    text = f.read()
-        except (OSError, UnicodeDecodeError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-            print(f"error: --files-from {name}: cannot read the stage list: {reason}",
-                  file=err)
+            stages += read_stage_list_file(args.files_from)
+        except UsdiesError as exc:
+            print(f"error: --files-from {exc}", file=err)
             return None
-        folder = None if args.files_from == "-" else os.path.dirname(
-            os.path.abspath(args.files_from))
-        stages += read_stage_list(text, folder)
     if not stages:
         print("error: no stages: name them or give --files-from FILE", file=err)
         return None

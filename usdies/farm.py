@@ -22,7 +22,7 @@ from .errors import UsdiesError
 if TYPE_CHECKING:
     from .usd.process import StageReport
 
-__all__ = ["job_template", "read_stage_list", "run_shard"]
+__all__ = ["job_template", "read_stage_list", "read_stage_list_file", "run_shard"]
 
 _TEMPLATE = """\
 # Open Job Description job template: usdies process, one task per shard of a stage list.
@@ -119,6 +119,29 @@ def read_stage_list(text: str, folder: str | None = None) -> list[str]:
     return stages
 
 
+def read_stage_list_file(stage_list: str) -> list[str]:
+    """The stages of the stage list file `stage_list` (:func:`read_stage_list`, relative to
+    the file's folder); ``-`` reads standard input (relative to the current folder).
+
+    Raises:
+        UsdiesError: the list cannot be read (naming it and why).
+    """
+    import sys
+
+    name = "standard input" if stage_list == "-" else stage_list
+    try:
+        if stage_list == "-":
+            text = sys.stdin.read()
+        else:
+            with open(stage_list, encoding="utf-8") as f:
+                text = f.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise UsdiesError(f"{name}: cannot read the stage list: {reason}") from None
+    return read_stage_list(text, None if stage_list == "-" else
+                           os.path.dirname(os.path.abspath(stage_list)))
+
+
 def run_shard(stage_list: str, output: str, shard: tuple[int, int] = (1, 1), *,
               jobs: int = 1, target: str | None = None,
               allow_roots: tuple[str, ...] = ()) -> list[StageReport]:
@@ -133,12 +156,6 @@ def run_shard(stage_list: str, output: str, shard: tuple[int, int] = (1, 1), *,
     from .usd.interop import DEFAULT_TARGET
     from .usd.process import process
 
-    try:
-        with open(stage_list, encoding="utf-8") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise UsdiesError(f"{stage_list}: cannot read the stage list: {reason}") from None
-    stages = read_stage_list(text, os.path.dirname(os.path.abspath(stage_list)))
+    stages = read_stage_list_file(stage_list)
     return process(stages, output, jobs=jobs, progress=False, shard=shard,
                    target=target or DEFAULT_TARGET, allow_roots=allow_roots)

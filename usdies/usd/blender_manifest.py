@@ -144,8 +144,6 @@ def blender_manifest(stage_path: str | os.PathLike[str],
     from .layers import open_stage
 
     stage = open_stage(path)
-    if stage is None:
-        raise UsdiesError(f"{path}: cannot open the stage")
     photometric = [p for p in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies())
                    if p.HasAPI(S.API_NAME)]
     if not photometric:

@@ -162,6 +162,8 @@ def light_values(prim: Any, time: float | None = None, *, timed: bool = True
         values[F.FILE] = _file_value(file_attr, code, timed)
     if timed:
         for name in CONTROL_ATTRIBUTES:  # also where only a value clip has them
+            if name == F.FILE and file_attr is not None:
+                continue                 # (read above, at `time`)
             attr = prim.GetAttribute(name)
             if attr and (name in values or attr.GetNumTimeSamples()):
                 values[name] = _file_value(attr, code, timed) if name == F.FILE else \

@@ -78,8 +78,9 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
     return opened
 
 
-def open_stage(stage_path: str, load_all: bool = True) -> Any:
-    """The stage at `stage_path`, its layers checked first (:func:`open_layers`).
+def open_stage(stage_path: str, search_assets: list[tuple[str, str]] | None = None) -> Any:
+    """The stage at `stage_path` (every payload loaded), its layers checked first
+    (:func:`open_layers`, which fills `search_assets`).
 
     Raises:
         UsdiesError: a layer is not a regular file, or the stage does not open (naming it
@@ -87,10 +88,12 @@ def open_stage(stage_path: str, load_all: bool = True) -> Any:
     """
     from pxr import Usd
 
-    held = open_layers(stage_path)
     try:
-        stage = Usd.Stage.Open(stage_path, Usd.Stage.LoadAll if load_all else
-                               Usd.Stage.LoadNone)
+        held = open_layers(stage_path, search_assets)
+    except UsdiesError as exc:
+        raise UsdiesError(f"{stage_path}: cannot open the stage: {exc}") from None
+    try:
+        stage = Usd.Stage.Open(stage_path, Usd.Stage.LoadAll)
     except Exception as exc:
         lines = str(exc).strip().splitlines()
         raise UsdiesError(f"{stage_path}: cannot open the stage: "

@@ -41,7 +41,7 @@ from .controls import (
 )
 from .instances import InstanceRef, instance_ref, wrapper_name
 from .interop import DEFAULT_TARGET, TARGETS
-from .layers import open_layers
+from .layers import open_stage
 from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
 from .state import save_record, unchanged_report
@@ -223,7 +223,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     Raises:
         UsdiesError: `target` is not a known target (a usage error, not bad input).
     """
-    from pxr import Tf, Usd
+    from pxr import Tf
 
     schema.ensure_registered()
     if target not in TARGETS:
@@ -246,20 +246,11 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         writes = {os.path.realpath(p) for p in (root_out, photo_out)} | set(batch_outputs)
         if not writes & set(kept.layers):
             return kept
+    arcs: list[tuple[str, str]] = []
     try:
-        arcs: list[tuple[str, str]] = []
-        held = open_layers(stage_path, arcs)   # no layer that is not a file reaches USD
+        stage = open_stage(stage_path, arcs)   # no layer that is not a file reaches USD
     except UsdiesError as exc:
-        report.error = f"{stage_path}: cannot open the stage: {exc}"
-        return report
-    try:
-        stage = Usd.Stage.Open(stage_path, Usd.Stage.LoadAll)
-    except Exception as exc:
-        report.error = f"{stage_path}: cannot open the stage: {_tf_message(exc)}"
-        return report
-    del held
-    if stage is None:
-        report.error = f"{stage_path}: cannot open the stage"
+        report.error = str(exc)
         return report
     report.layers = sorted({os.path.realpath(layer.realPath) for layer in stage.GetUsedLayers()
                             if layer.realPath})
