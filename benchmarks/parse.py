@@ -15,8 +15,12 @@ usdies reading the same paths, over the files the peer reads without an exceptio
 C, TILT=NONE IES files only).
 
 Everything is timed in one process, interleaved file by file (usdies from bytes, the two floors,
-usdies from the path, the peer, in an order that turns each pass), over several passes: a
-neighbour that slows the shared machine for a moment slows every contender of that file alike.
+usdies from the path, the peer), over several passes: a neighbour that slows the shared machine
+for a moment slows every contender of that file alike. The contenders of a file run in a new
+random order each pass (seeded: the same orders every run), so that each follows each other as
+often: whatever one leaves behind in the caches and the allocator (the peer, pure Python, leaves
+the most) falls on all alike. (Rotating one fixed order, as this did before, keeps the cycle:
+usdies always ran right after the peer, and that alone cost it 0.2 of its ratio to the floor.)
 Per file the median of the passes counts; a class's time per file is the sum of its files'
 medians over their number. Size classes: under 10 KB, 10 to 100 KB, over 100 KB (KB = 1,024
 bytes).
@@ -31,6 +35,7 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import random
 import re
 import statistics
 import sys
@@ -89,7 +94,7 @@ def load_peer() -> Callable[[Path], object] | None:
         from pyldt import LdtReader  # type: ignore[import-not-found]
     except ImportError:
         return None
-    warnings.filterwarnings("ignore", module="eulumdat_ies")  # absolute photometry: a warning
+    warnings.filterwarnings("ignore", message="lamp_lumens=-1")  # absolute photometry: a warning
 
     def read(path: Path) -> object:
         if path.suffix.lower() == ".ies":
@@ -220,12 +225,13 @@ def main(argv: list[str] | None = None) -> int:
             if who.startswith("floor"):
                 assert isinstance(got, np.ndarray) and got.size == n, (p, who)
         cases.append(case)
-    for passno in range(args.passes):
+    order = random.Random(13)
+    for _ in range(args.passes):
         gc.collect()
         for case in cases:
             todo = contenders(case, peer)
-            turn = passno % len(todo)
-            for who, call in todo[turn:] + todo[:turn]:
+            order.shuffle(todo)
+            for who, call in todo:
                 t0 = time.perf_counter()
                 call()
                 case.times.setdefault(who, []).append(time.perf_counter() - t0)

@@ -248,3 +248,45 @@ def test_a_search_path_sublayer_shadowed_beside_the_stage_processes_again(
     Sdf.PrimSpec(bare, "World", Sdf.SpecifierDef, "Xform")
     bare.Save()
     assert run() == ["True", "False", "1"]
+
+
+def renderer_file(out: Path, prim: str = "/World/L0") -> Path:
+    """The IES file the output hands a renderer (inputs:shaping:ies:file) for `prim`."""
+    stage = Usd.Stage.Open(str(out / "shot.usda"))
+    asset = stage.GetPrimAtPath(prim).GetAttribute("inputs:shaping:ies:file").Get()
+    return Path(asset.resolvedPath)
+
+
+def test_an_edited_tilt_file_alone_changes_the_intensity_and_the_renderer_file(
+        tmp_path: Path) -> None:
+    """A profile's TILT=<file> data is read from beside it: editing only that file (the
+    profile's bytes, which name its textures and renderer files in the store, unchanged)
+    must process the stage again and author what the new factors give, with a renderer file
+    of its own, not the one the old factors made."""
+    src = shot(tmp_path, lights=2)
+    prof = src.parent / "profiles" / "spot.ies"
+    text = prof.read_text()
+    prof.write_text(text.replace("TILT=NONE", "TILT=lamp.tlt"))
+    tilt = src.parent / "profiles" / "lamp.tlt"
+    tilt.write_text("1\n3\n0 45 90\n1.0 0.8 0.5\n")
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    Sdf.AttributeSpec(layer.GetPrimAtPath("/World/L0"), S.TILT, vt.Float).default = 45.0
+    layer.Save()
+    out = tmp_path / "out"
+    first = process_stage(str(src), str(out))
+    assert first.ok and not first.unchanged
+    (l0,) = [lr for lr in first.lights if lr.path == "/World/L0"]
+    (l1,) = [lr for lr in first.lights if lr.path == "/World/L1"]   # tilt 0: factor 1
+    old_ies = renderer_file(out).read_bytes()
+    assert process_stage(str(src), str(out)).unchanged
+    tilt.write_text("1\n3\n0 45 90\n1.0 0.4 0.5\n")   # only the factor at 45 degrees halves
+    bump(tilt)
+    again = process_stage(str(src), str(out))
+    assert again.ok and not again.unchanged
+    (m0,) = [lr for lr in again.lights if lr.path == "/World/L0"]
+    (m1,) = [lr for lr in again.lights if lr.path == "/World/L1"]
+    assert intensity(out) == pytest.approx(0.5 * l0.intensity, rel=1e-6)
+    assert m1.intensity == pytest.approx(l1.intensity, rel=1e-12)
+    assert m0.intensity == pytest.approx(0.5 * l0.intensity, rel=1e-6)
+    assert renderer_file(out).read_bytes() != old_ies
+    assert process_stage(str(src), str(out)).unchanged
