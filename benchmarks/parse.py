@@ -14,13 +14,17 @@ eulumdat-ies``, the ``bench`` extra), from the file's path as its API takes it, 
 usdies reading the same paths, over the files the peer reads without an exception (it reads type
 C, TILT=NONE IES files only).
 
-Everything is timed in one process, interleaved file by file (usdies from bytes, the two floors,
-usdies from the path, the peer), over several passes: a neighbour that slows the shared machine
-for a moment slows every contender of that file alike. The contenders of a file run in a new
-random order each pass (seeded: the same orders every run), so that each follows each other as
-often: whatever one leaves behind in the caches and the allocator (the peer, pure Python, leaves
-the most) falls on all alike. (Rotating one fixed order, as this did before, keeps the cycle:
-usdies always ran right after the peer, and that alone cost it 0.2 of its ratio to the floor.)
+Everything is timed in one process, file by file, over several passes, in two rounds whose
+passes alternate: the floor round (usdies from bytes and the two floors) and the mixed round
+(the same three, usdies from the path and the peer). Within a round the contenders of a file run
+in a new random order each pass (seeded: the same orders every run), so that each follows each
+other as often, and a neighbour that slows the shared machine for a moment slows every
+contender of that file alike. ``ratio_vs_floor`` comes from the floor round: usdies and the
+floor alone, as the floor is defined. The peer, pure Python, leaves the most behind in the
+caches and the allocator for whatever runs next, and a reader's longer path pays more for that
+than the floor's few calls: ``ratio_vs_floor_mixed``, the same ratio from the mixed round, says
+how much (``ratio_vs_peer`` comes from the mixed round too). (This once rotated one fixed order
+of all five: usdies then always ran right after the peer.)
 Per file the median of the passes counts; a class's time per file is the sum of its files'
 medians over their number. Size classes: under 10 KB, 10 to 100 KB, over 100 KB (KB = 1,024
 bytes).
@@ -122,8 +126,10 @@ class Case:
         return statistics.median(self.times[who])
 
 
-def contenders(case: Case, peer: Callable[[Path], object] | None) -> \
+def contenders(case: Case, peer: Callable[[Path], object] | None, mixed: bool = True) -> \
         list[tuple[str, Callable[[], object]]]:
+    """The timed calls of a file: usdies and the floors, and in the `mixed` round (names
+    ending in ``_mixed``) those, usdies from the path and the peer as well."""
     data, fmt, path = case.data, case.fmt, case.path
     start, end, comma = case.start, case.end, case.comma
 
@@ -147,10 +153,24 @@ def contenders(case: Case, peer: Callable[[Path], object] | None) -> \
 
     out: list[tuple[str, Callable[[], object]]] = [
         ("usdies", usdies_bytes), ("floor_split", floor_split),
-        ("floor_fromstring", floor_fromstring), ("usdies_path", usdies_path)]
+        ("floor_fromstring", floor_fromstring)]
+    if not mixed:
+        return out
+    out = [(f"{who}_mixed", call) for who, call in out]
+    out.append(("usdies_path", usdies_path))
     if peer is not None and case.peer_reads:
         out.append(("peer", lambda: peer(path)))
     return out
+
+
+def time_file(case: Case, todo: list[tuple[str, Callable[[], object]]],
+              order: random.Random) -> None:
+    """One call of each contender of a file, in a random order, each timed."""
+    order.shuffle(todo)
+    for who, call in todo:
+        t0 = time.perf_counter()
+        call()
+        case.times.setdefault(who, []).append(time.perf_counter() - t0)
 
 
 def summarise(cases: list[Case], peer: bool) -> dict[str, object]:
@@ -167,6 +187,9 @@ def summarise(cases: list[Case], peer: bool) -> dict[str, object]:
     fromstring = per_file("floor_fromstring", cases)
     floor = sum(min(c.median("floor_split"), c.median("floor_fromstring"))
                 for c in cases) / n * 1e6
+    floor_mixed = sum(min(c.median("floor_split_mixed"), c.median("floor_fromstring_mixed"))
+                      for c in cases) / n * 1e6
+    ours_mixed = per_file("usdies_mixed", cases)
     out: dict[str, object] = {
         "files": n,
         "kb_per_file": round(sum(len(c.data) for c in cases) / n / KB, 2),
@@ -177,6 +200,9 @@ def summarise(cases: list[Case], peer: bool) -> dict[str, object]:
         "floor_fromstring_us": round(fromstring, 2),
         "ratio_vs_floor": round(ours / floor, 3),
         "ratio_vs_fromstring": round(ours / fromstring, 3),
+        "usdies_mixed_us": round(ours_mixed, 2),
+        "floor_mixed_us": round(floor_mixed, 2),
+        "ratio_vs_floor_mixed": round(ours_mixed / floor_mixed, 3),
         "usdies_path_us": round(per_file("usdies_path", cases), 2),
     }
     read = [c for c in cases if c.peer_reads]
@@ -227,14 +253,10 @@ def main(argv: list[str] | None = None) -> int:
         cases.append(case)
     order = random.Random(13)
     for _ in range(args.passes):
-        gc.collect()
-        for case in cases:
-            todo = contenders(case, peer)
-            order.shuffle(todo)
-            for who, call in todo:
-                t0 = time.perf_counter()
-                call()
-                case.times.setdefault(who, []).append(time.perf_counter() - t0)
+        for mixed in (False, True):
+            gc.collect()
+            for case in cases:
+                time_file(case, contenders(case, peer, mixed), order)
     classes = {name: summarise([c for c in cases if lo <= len(c.data) < hi], peer is not None)
                for name, lo, hi in CLASSES}
     by_format = {f"{name} {fmt}": summarise([c for c in cases if lo <= len(c.data) < hi
@@ -257,19 +279,21 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_vs_tokenize": round(total / sum(c.median("floor_split") for c in cases), 3),
         "ratio_vs_floor": overall["ratio_vs_floor"],
         "ratio_vs_fromstring": overall["ratio_vs_fromstring"],
+        "ratio_vs_floor_mixed": overall["ratio_vs_floor_mixed"],
         "ratio_vs_peer": overall.get("ratio_vs_peer"),
         "classes": classes,
         "by_format": by_format,
     }
     print(f"{len(cases)} files ({nbytes / 1e6:.2f} MB), {failed} broken skipped, {args.passes} "
           f"passes; peer: {PEER if peer is not None else 'not installed'}")
-    print(f"{'class':<20}{'files':>6}{'usdies':>10}{'floor':>10}{'ratio':>7}"
+    print(f"{'class':<20}{'files':>6}{'usdies':>10}{'floor':>10}{'ratio':>7}{'mixed':>7}"
           f"{'path':>10}{'peer':>10}{'ratio':>7}   (microseconds per file)")
     for name, row in [*classes.items(), *by_format.items(), ("overall", overall)]:
         if not row.get("files"):
             continue
         print(f"{name:<20}{row['files']:>6}{row['usdies_us']:>10}{row['floor_us']:>10}"
-              f"{row['ratio_vs_floor']:>7}{row['usdies_path_us']:>10}"
+              f"{row['ratio_vs_floor']:>7}{row['ratio_vs_floor_mixed']:>7}"
+              f"{row['usdies_path_us']:>10}"
               f"{row.get('peer_us', '-')!s:>10}{row.get('ratio_vs_peer', '-')!s:>7}")
     print(json.dumps(result))
     return 0

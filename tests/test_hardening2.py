@@ -460,3 +460,60 @@ def test_a_tilt_file_swapped_for_a_link_outside_is_never_read() -> None:
             swapper.wait()
         assert seen["leaked"] == 0, seen
         assert seen["inside"] > 0 and seen["ignored"] > 0, seen
+
+
+@pytest.mark.parametrize("how", ["asset paths", "manifest", "template", "in a usdc sublayer",
+                                 "in a variant"])
+def test_a_value_clip_that_is_a_fifo_is_refused_before_usd_opens_it(
+        tmp_path: Path, how: str) -> None:
+    """USD opens a prim's clip layers as it composes the stage (to make the manifest of a set
+    that authors none): a clip that is a FIFO would block the run for good."""
+    from pxr import Vt
+
+    shots = tmp_path / "shots"
+    bad = light_stage(shots / "bad.usda")
+    clip_dir = shots / "clips"
+    clip_dir.mkdir()
+    for frame in (1, 3):   # real clips around the FIFO
+        layer = Sdf.Layer.CreateNew(str(clip_dir / f"lamp.{frame}.usda"))
+        Sdf.PrimSpec(layer, "Lamp", Sdf.SpecifierOver)
+        layer.Save()
+    fifo = clip_dir / ("lamp.2.usda" if how == "template" else "manifest.usda"
+                       if how == "manifest" else "lamp.fifo.usda")
+    os.mkfifo(fifo)
+    target = Sdf.Layer.FindOrOpen(str(bad))
+    if how == "in a usdc sublayer":
+        sub = Sdf.Layer.CreateNew(str(shots / "anim.usdc"))
+        Sdf.PrimSpec(sub, "World", Sdf.SpecifierOver)
+        sub.Save()
+        target.subLayerPaths.append("./anim.usdc")
+        target.Save()
+        target = sub
+    prim = target.GetPrimAtPath("/World")
+    if how == "in a variant":
+        vs = Sdf.VariantSetSpec(prim, "anim")
+        prim = Sdf.VariantSpec(vs, "flicker").primSpec
+        target.GetPrimAtPath("/World").variantSelections["anim"] = "flicker"
+    clip: dict[str, object] = {"primPath": "/Lamp"}
+    if how == "template":
+        clip.update(templateAssetPath="./clips/lamp.#.usda", templateStartTime=1.0,
+                    templateEndTime=3.0, templateStride=1.0)
+    else:
+        clip.update(assetPaths=Sdf.AssetPathArray(["./clips/lamp.1.usda", "./clips/lamp.fifo.usda"
+                                                   if how != "manifest" else
+                                                   "./clips/lamp.3.usda"]),
+                    active=Vt.Vec2dArray([(0.0, 0.0), (1.0, 1.0)]),
+                    times=Vt.Vec2dArray([(0.0, 0.0), (1.0, 1.0)]))
+        if how == "manifest":
+            clip["manifestAssetPath"] = Sdf.AssetPath("./clips/manifest.usda")
+    prim.SetInfo("clips", {"default": clip})
+    target.Save()
+    good = light_stage(tmp_path / "other" / "good.usda")
+    r = cli("process", str(bad), str(good), "-o", str(tmp_path / "out"), "-q",
+            "--report", str(tmp_path / "r.json"), timeout=120)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert f"{fifo}: is not a regular file" in r.stderr and "value clip" in r.stderr, r.stderr
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert [s["error"] is None for s in doc["stages"]] == [False, True]   # the batch went on
+    v = cli("validate", str(bad), timeout=120)
+    assert v.returncode == 1 and "is not a regular file" in v.stderr

@@ -5,13 +5,19 @@ blocks on a FIFO (or a device) for as long as the other end stays open. :func:`o
 walks the layer graph with Sdf first, from the root layer through every composition arc any
 layer authors (in every variant), and refuses a layer that is not a regular file before
 anything reads it; the layers it opened stay open while the caller holds them, so opening the
-stage afterwards reads nothing twice.
+stage afterwards reads nothing twice. Value clips are no composition arc, yet USD opens their
+layers as it composes the stage (every clip of a set without a manifest, to make one): the
+clips every layer authors (``clips`` metadata: asset paths, manifests, templates) are checked
+alike, though not opened (USD reads a clip's own opinions only, never its arcs).
 """
 
 from __future__ import annotations
 
+import glob
 import os
+import re
 import stat
+from collections.abc import Iterator
 from typing import Any
 
 from ..errors import UsdiesError
@@ -47,7 +53,10 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
     from pxr import Ar, Sdf
 
     _check_file(stage_path, "the stage")
-    root = Sdf.Layer.FindOrOpen(stage_path)
+    try:
+        root = Sdf.Layer.FindOrOpen(stage_path)
+    except Exception as exc:   # (a Tf error: the layer does not parse)
+        raise UsdiesError(usd_reason(exc)) from None
     if root is None:
         return []
     opened = [root]
@@ -75,7 +84,79 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
             if found is not None:
                 opened.append(found)
                 queue.append(found)
+        for asset in _clip_assets(layer):
+            identifier = layer.ComputeAbsolutePath(asset)
+            for path in _template_matches(identifier) if "#" in asset else [identifier]:
+                resolved = str(resolver.Resolve(path)) if path else ""
+                if resolved and resolved not in seen:
+                    seen.add(resolved)
+                    _check_file(split_package(resolved)[0],
+                                f"a value clip named by {layer.identifier} as {asset}")
     return opened
+
+
+def usd_reason(exc: BaseException) -> str:
+    """What a USD exception says, without the C++ function and source line it comes from:
+    the message of its last error (USD's parse errors name the file, line and column)."""
+    text = str(exc).strip()
+    found = re.findall(r" : '(.*?)'\s*$", text, flags=re.MULTILINE | re.DOTALL)
+    lines = (found[-1] if found else text).strip().splitlines()
+    return lines[-1].strip() if lines else type(exc).__name__
+
+
+def _clip_specs(spec: Any) -> Iterator[Any]:
+    """The prim specs under `spec` (a layer's pseudo-root), those in variants too, that author
+    value clips (about 5 microseconds a prim)."""
+    todo = [spec]
+    while todo:
+        s = todo.pop()
+        if s.HasInfo("clips"):
+            yield s
+        todo.extend(s.nameChildren.values())
+        vsets = s.variantSets
+        if vsets:
+            for vset in vsets.values():
+                todo.extend(v.primSpec for v in vset.variants.values())
+
+
+def _clip_assets(layer: Any) -> list[str]:
+    """The asset paths of the value clips `layer` authors: every clip set's clips, manifest and
+    template (a template with its ``#`` frame digits, as authored). A text layer that does not
+    hold the word "clip" authors none (looked for in its bytes, in C); any other is walked
+    prim by prim."""
+    path = layer.realPath
+    if path and path.endswith(".usda") and "[" not in layer.identifier:
+        try:
+            with open(path, "rb") as f:   # a regular file: checked before Sdf opened it
+                if b"clip" not in f.read():
+                    return []
+        except OSError:
+            return []
+    out: list[str] = []
+    for spec in _clip_specs(layer.pseudoRoot):
+        for clip_set in dict(spec.GetInfo("clips")).values():
+            if not isinstance(clip_set, dict):
+                continue
+            assets = list(clip_set.get("assetPaths") or [])
+            for key in ("manifestAssetPath", "templateAssetPath"):
+                if clip_set.get(key):
+                    assets.append(clip_set[key])
+            out.extend(a if isinstance(a, str) else a.path for a in assets)
+    return [a for a in out if a and not a.startswith("`")]
+
+
+_FRAME_DIGITS = re.compile(r"#+(?:\.#+)?")
+
+
+def _template_matches(identifier: str) -> list[str]:
+    """The files on disk that a clip template's path (``#`` for each frame digit, ``#.###``
+    for subframes) names, whatever their frames: a superset of those the template's times
+    select."""
+    if "://" in identifier or not os.path.isabs(identifier):
+        return []
+    pattern = glob.escape(identifier)
+    pattern = _FRAME_DIGITS.sub("*", pattern)
+    return sorted(glob.glob(pattern))[:100_000]
 
 
 def open_stage(stage_path: str, search_assets: list[tuple[str, str]] | None = None) -> Any:
@@ -95,9 +176,7 @@ def open_stage(stage_path: str, search_assets: list[tuple[str, str]] | None = No
     try:
         stage = Usd.Stage.Open(stage_path, Usd.Stage.LoadAll)
     except Exception as exc:
-        lines = str(exc).strip().splitlines()
-        raise UsdiesError(f"{stage_path}: cannot open the stage: "
-                          f"{lines[-1] if lines else type(exc).__name__}") from None
+        raise UsdiesError(f"{stage_path}: cannot open the stage: {usd_reason(exc)}") from None
     del held
     if stage is None:
         raise UsdiesError(f"{stage_path}: cannot open the stage")
