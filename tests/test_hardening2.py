@@ -517,3 +517,17 @@ def test_a_value_clip_that_is_a_fifo_is_refused_before_usd_opens_it(
     assert [s["error"] is None for s in doc["stages"]] == [False, True]   # the batch went on
     v = cli("validate", str(bad), timeout=120)
     assert v.returncode == 1 and "is not a regular file" in v.stderr
+
+
+def test_a_stage_that_does_not_parse_is_a_one_line_error_naming_its_line(
+        tmp_path: Path) -> None:
+    bad = tmp_path / "shot.usda"
+    bad.write_text('#usda 1.0\ndef Xform "World" {\n    float x = [1, 2\n}\n')
+    good = light_stage(tmp_path / "other" / "good.usda")
+    r = cli("process", str(bad), str(good), "-o", str(tmp_path / "out"), "-q")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    (line,) = [ln for ln in r.stderr.splitlines() if "shot.usda" in ln]
+    assert "cannot open the stage" in line and "internal error" not in line
+    assert f"{bad}:4:1: parse error" in line   # USD's: the file, line and column ("}")
+    assert "pxrInternal" not in line
+    assert (tmp_path / "out" / "good.usda").is_file()

@@ -101,7 +101,8 @@ def usd_reason(exc: BaseException) -> str:
     text = str(exc).strip()
     found = re.findall(r" : '(.*?)'\s*$", text, flags=re.MULTILINE | re.DOTALL)
     lines = (found[-1] if found else text).strip().splitlines()
-    return lines[-1].strip() if lines else type(exc).__name__
+    reason = lines[-1].strip() if lines else type(exc).__name__
+    return re.sub(r"pxrInternal_v\w+?__pxrReserved__::", "", reason)
 
 
 def _clip_specs(spec: Any) -> Iterator[Any]:
