@@ -185,3 +185,50 @@ def test_trailing_values_after_large_data_are_counted_and_located() -> None:
     off = data.index(b"\n7 8 9 ") + 1
     assert (d.line, d.column) == (data.count(b"\n", 0, off) + 1, 1)
     np.testing.assert_array_equal(p.candela, values.reshape(-1, 2))
+
+
+@settings(max_examples=300, deadline=None)
+@given(values=st.lists(st.floats(-1e300, 1e300, allow_nan=False, allow_subnormal=True),
+                       min_size=1, max_size=12),
+       scale=st.sampled_from([1.0, 2.0, 0.5, 1e-7, 1e-9, 0.0, -1.0, 1e3, 1e12, 1e300]),
+       plain=st.booleans())
+def test_the_quick_candela_path_is_finish_candela_where_it_speaks_for_it(
+        values: list[float], scale: float, plain: bool) -> None:
+    """quick_candela gives what finish_candela gives, or None: never another table. (`plain`
+    is the caller's promise that no value is subnormal: kept here by flushing them.)"""
+    from usdies.errors import UsdiesError
+    from usdies.formats import _common as C
+
+    raw = np.array(values)
+    if plain:
+        raw[np.abs(raw) < C.SMALLEST_NORMAL] = 0.0
+    bounds = (float(raw.min()), float(raw.max()))
+    quick = C.quick_candela(raw.copy(), scale, bounds, plain)
+    rep = C.Reporter(b"1", None, False)
+    table = raw.copy()
+    try:
+        slow = C.finish_candela(rep, table.copy(), table, scale, C.CandelaWords(
+            "candela value ", "", "candela"), token=lambda k: b"1", offset_of=lambda k: 0,
+            scale_name=lambda: "scale", overflow=lambda: "overflow", bounds=bounds, plain=plain)
+    except UsdiesError:
+        assert quick is None
+        return
+    if quick is not None:
+        assert not rep.diagnostics
+        np.testing.assert_array_equal(quick, slow)
+
+
+def test_the_quick_candela_path_takes_the_common_case_and_leaves_the_rest() -> None:
+    from usdies.formats import _common as C
+
+    t = np.array([[0.0, 10.0, 250.5]])
+    assert C.quick_candela(t, 2.0, (0.0, 250.5), True) is t and t.tolist() == [[0, 20, 501]]
+    for args in [(-1.0, 250.5, True),      # a negative value: finish_candela's note
+                 (0.0, 250.5, False),      # perhaps subnormal: finish_candela looks
+                 (0.0, 1e15, True)]:       # above the limit once scaled
+        assert C.quick_candela(np.array([[0.0, 1.0]]), 2.0, args[:2], args[2]) is None
+    assert C.quick_candela(np.array([[0.0, 1.0]]), 1e-9, (0.0, 1.0), True) is None
+    frozen = np.array([[1.0, 2.0]])
+    frozen.setflags(write=False)
+    assert C.quick_candela(frozen, 2.0, (1.0, 2.0), True) is None
+    assert C.quick_candela(frozen, 1.0, (1.0, 2.0), True) is frozen

@@ -39,6 +39,7 @@ __all__ = [
     "finish_candela",
     "load_source",
     "normalise",
+    "quick_candela",
 ]
 
 MAX_FILE_BYTES = 64 * 1024 * 1024
@@ -470,6 +471,27 @@ def finish_candela(rep: Reporter, values: FloatArray, table: FloatArray, scale: 
     if plain and scale >= 1e-7:
         return cand
     return flush_subnormal(rep, cand, offset_of)
+
+
+def quick_candela(table: FloatArray, scale: float, bounds: tuple[float, float],
+                  plain: bool) -> FloatArray | None:
+    """:func:`finish_candela`'s result where it would find nothing to say, without its
+    message makers (the closures a reader builds for them cost more than a small file's
+    scaling): `table` x `scale` when the values (smallest and largest: `bounds`) are none below
+    0, the peak times `scale` (at least 1e-7) is within MAX_CANDELA, they are `plain` (no
+    subnormal can come of them) and no TILT factor is to be checked (the caller's part:
+    `plain` false with TILT data). Scaled in place, as finish_candela does: only the reader's
+    own C-contiguous, writeable table. None otherwise: then finish_candela says what it
+    finds."""
+    lo, hi = bounds
+    if not (plain and scale >= 1e-7 and lo >= 0.0 and hi * scale <= MAX_CANDELA) \
+            or not table.flags.c_contiguous:
+        return None   # (NaN compares false: such a scale or bound goes the long way)
+    if scale != 1.0:
+        if not table.flags.writeable:
+            return None
+        np.multiply(table, scale, out=table)
+    return table
 
 
 _ZEROS = b"0" * 300

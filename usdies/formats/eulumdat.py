@@ -59,6 +59,7 @@ from ._common import (
     normalise,
     nth_token,
     plain_numbers,
+    quick_candela,
     reduce_max,
     reduce_min,
     token_at,
@@ -394,7 +395,8 @@ class _Reader:
                     else "1000 lm (no lamp sets) / 1000")
             return f"{what} x the conversion factor {factor:g} (line {h.conv_line})"
 
-        cand = finish_candela(
+        quick = quick_candela(table, scale, (lo, hi), plain_numbers(self.data, start))
+        cand = quick if quick is not None else finish_candela(
             rep, raw_cd, table, scale, _WORDS, token=lambda k: token(mc + ng + k),
             offset_of=lambda k: offset_of(mc + ng + k), scale_name=scale_name,
             overflow=lambda: f"the first lamp set's flux {flux:g} lm (line 29) / 1000 x the "

@@ -60,6 +60,7 @@ from ._common import (
     normalise,
     nth_token,
     plain_numbers,
+    quick_candela,
     read_beside,
     reduce_max,
     reduce_min,
@@ -450,7 +451,9 @@ class _Reader:
         old = version in ("LM-63-1986", "LM-63-1991")
         blp = third if old else None
         scale = multiplier * ballast * (third if old else 1.0)
-        cand = finish_candela(
+        quick = quick_candela(cand, scale, (lo, hi),
+                              tilt is None and plain_numbers(data, start))
+        cand = quick if quick is not None else finish_candela(
             rep, raw_cd, cand, scale, _WORDS, token=lambda k: self._token(first + k),
             offset_of=lambda k: self._offset(first + k),
             scale_name=lambda: f"candela scale {scale:g}",
