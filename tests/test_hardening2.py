@@ -531,3 +531,36 @@ def test_a_stage_that_does_not_parse_is_a_one_line_error_naming_its_line(
     assert f"{bad}:4:1: parse error" in line   # USD's: the file, line and column ("}")
     assert "pxrInternal" not in line
     assert (tmp_path / "out" / "good.usda").is_file()
+
+
+@pytest.mark.parametrize("what", ["value clip", "profile with profiles", "texture"])
+def test_usdies_package_refuses_a_fifo_it_would_read(tmp_path: Path, what: str) -> None:
+    """UsdUtils follows every asset path into the package: a FIFO among them would block
+    `usdies package` for good. A profile left out of a baked package is never read."""
+    src = light_stage(tmp_path / "shot" / "shot.usda")
+    out = tmp_path / "out"
+    assert cli("process", str(src), "-o", str(out), "-q").returncode == 0
+    fifo = tmp_path / "shot" / "odd.fifo"
+    os.mkfifo(fifo)
+    layer = Sdf.Layer.FindOrOpen(str(out / "shot.usda"))
+    world = layer.GetPrimAtPath("/World") or Sdf.PrimSpec(layer, "World", Sdf.SpecifierOver)
+    if what == "value clip":
+        world.SetInfo("clips", {"default": {"primPath": "/Lamp", "assetPaths":
+                                            Sdf.AssetPathArray([str(fifo)])}})
+    else:
+        spec = Sdf.PrimSpec(world, "Extra", Sdf.SpecifierDef, "SphereLight")
+        name = S.FILE if what.startswith("profile") else "inputs:texture:file"
+        Sdf.AttributeSpec(spec, name, vt.Asset).default = Sdf.AssetPath(
+            str(fifo.with_suffix(".ies")) if what.startswith("profile") else str(fifo))
+        if what.startswith("profile"):
+            fifo.rename(fifo.with_suffix(".ies"))
+            fifo = fifo.with_suffix(".ies")
+    layer.Save()
+    args = ["--with-profiles"] if what == "profile with profiles" else []
+    r = cli("package", str(out / "shot.usda"), "-o", str(tmp_path / "p.usdz"), *args)
+    assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
+    assert f"{fifo}: is not a regular file" in r.stderr, r.stderr
+    assert not (tmp_path / "p.usdz").exists()
+    if what == "profile with profiles":   # baked only: the profile stays out, unread
+        r = cli("package", str(out / "shot.usda"), "-o", str(tmp_path / "p.usdz"))
+        assert r.returncode == 0, r.stderr

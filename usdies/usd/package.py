@@ -24,6 +24,7 @@ from typing import Any
 from .._atomic import publish, temporary_beside
 from ..errors import UsdiesError
 from ..formats import FORMATS
+from .assets import split_package
 from .schema import ensure_registered
 
 __all__ = ["PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package", "package"]
@@ -37,16 +38,21 @@ PROFILE_SUFFIXES = tuple(sorted({s for f in FORMATS.values() for s in f.suffixes
 def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     """Write `output` (.usdz) holding `stage_path` and what it depends on, atomically.
 
-    The stage's layers are localised (UsdUtils.LocalizeAsset: every asset path followed and
-    rewritten package-relative) into a temporary folder, the root layer is marked with
-    :data:`PACKAGE_KEY`, and the folder is zipped by UsdUtils.CreateNewUsdzPackage. Without
-    `profiles`, photometric profiles (IES, EULUMDAT) are left out and their asset paths empty;
-    with it the stage is packaged whole by UsdUtils.CreateNewUsdzPackage.
+    The stage's layers, value clips and the assets that go in are checked first (each a
+    regular file: :func:`~.layers.open_layers`, UsdUtils.ComputeAllDependencies). Without
+    `profiles`, the layers are localised (UsdUtils.LocalizeAsset: every asset path followed
+    and rewritten package-relative) into a temporary folder with the photometric profiles
+    (IES, EULUMDAT) left out and their asset paths empty, the root layer is marked with
+    :data:`PACKAGE_KEY`, and the folder is zipped by UsdUtils.CreateNewUsdzPackage; with it the
+    stage is packaged whole by UsdUtils.CreateNewUsdzPackage.
 
     Raises:
-        UsdiesError: `output` is not a .usdz path, or the stage cannot be localised or zipped.
+        UsdiesError: `output` is not a .usdz path, a layer, clip or asset is not a regular
+            file (a FIFO, a device), or the stage cannot be localised or zipped.
     """
     from pxr import Sdf, UsdUtils
+
+    from .layers import open_layers
 
     ensure_registered()
     if not output.lower().endswith(".usdz"):
@@ -54,6 +60,20 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     source = os.path.abspath(stage_path)
     if not os.path.isfile(source):
         raise UsdiesError(f"{stage_path}: no such stage")
+    try:   # every layer and value clip a regular file before UsdUtils reads any
+        held = open_layers(source)
+    except UsdiesError as exc:
+        raise UsdiesError(f"{stage_path}: cannot package the stage: {exc}") from None
+    # what UsdUtils copies into the package: a FIFO or a device among the assets (a profile,
+    # a texture) would block it for good
+    _layers, assets, _unresolved = UsdUtils.ComputeAllDependencies(Sdf.AssetPath(source))
+    for asset in assets:
+        path = split_package(str(asset))[0]
+        if not profiles and path.lower().endswith(PROFILE_SUFFIXES):
+            continue   # left out of the package: never read
+        if os.path.exists(path) and not os.path.isfile(path):
+            raise UsdiesError(f"{stage_path}: cannot package the stage: {path}: is not a "
+                              "regular file (a FIFO, socket or device)")
 
     def keep(_layer: Any, info: Any) -> Any:
         if not profiles and str(info.assetPath).lower().endswith(PROFILE_SUFFIXES):
@@ -66,6 +86,7 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
             if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(source), tmp):
                 raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
             publish(tmp, output)
+        del held
         return
     with tempfile.TemporaryDirectory(prefix="usdies-package-") as folder:
         if not UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False, keep):
@@ -83,6 +104,7 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
             if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(root_path), tmp):
                 raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
             publish(tmp, output)
+    del held
 
 
 def is_baked_package(stage: Any) -> bool:
