@@ -564,3 +564,28 @@ def test_usdies_package_refuses_a_fifo_it_would_read(tmp_path: Path, what: str) 
     if what == "profile with profiles":   # baked only: the profile stays out, unread
         r = cli("package", str(out / "shot.usda"), "-o", str(tmp_path / "p.usdz"))
         assert r.returncode == 0, r.stderr
+
+
+def test_a_fifo_in_place_of_a_baked_texture_blocks_neither_process_nor_render(
+        tmp_path: Path) -> None:
+    from test_render_stage import floor_stage
+
+    src = tmp_path / "shot" / "shot.usda"
+    src.parent.mkdir()
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", src.parent / "spot.ies")
+    floor_stage(src, Path("./spot.ies"))
+    out = tmp_path / "out"
+    assert cli("process", str(src), "-o", str(out), "-q", "--report",
+               str(tmp_path / "r.json")).returncode == 0
+    (texture,) = {lr["texture"] for s in json.loads((tmp_path / "r.json").read_text())["stages"]
+                  for lr in s["lights"]}
+    (out / texture).unlink()
+    os.mkfifo(out / texture)        # the store's texture: now a FIFO
+    r = cli("render", "stage", str(out / "shot.usda"), "-o", str(tmp_path / "v.png"))
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert f"{out / texture}: is not a regular file" in r.stderr, r.stderr
+    r = cli("process", str(src), "-o", str(out), "-q")   # baked anew, over the FIFO
+    assert r.returncode == 0, r.stderr
+    assert (out / texture).is_file()
+    assert cli("render", "stage", str(out / "shot.usda"), "-o",
+               str(tmp_path / "v.png")).returncode == 0

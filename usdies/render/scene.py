@@ -8,6 +8,7 @@ baked results.
 from __future__ import annotations
 
 import os
+import stat
 from typing import Any
 
 import numpy as np
@@ -112,6 +113,14 @@ def read_texture(path: str) -> FloatArray:
 
     inner = split_package(path)[1]
     if inner is None:
+        try:
+            regular = stat.S_ISREG(os.stat(path).st_mode)
+        except OSError as exc:
+            raise UsdiesError(f"{path}: cannot read the baked texture: "
+                              f"{exc.strerror or exc}") from None
+        if not regular:   # OpenImageIO would block on a FIFO
+            raise UsdiesError(f"{path}: is not a regular file (a FIFO, socket or device), "
+                              "expected the baked texture")
         return _pixels(oiio.ImageBuf(path), path)
     import tempfile
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import stat
 from dataclasses import dataclass
 
 from .._atomic import remove_stale_temporaries
@@ -133,6 +134,8 @@ def _read_baked(path: str, profile: PhotometricProfile) -> BakeResult | None:
     try:
         import OpenImageIO as oiio
 
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            return None   # a FIFO or a device would block OpenImageIO: baked anew over it
         inp = oiio.ImageInput.open(path)
         if inp is None:
             return None
