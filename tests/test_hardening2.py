@@ -589,3 +589,34 @@ def test_a_fifo_in_place_of_a_baked_texture_blocks_neither_process_nor_render(
     assert (out / texture).is_file()
     assert cli("render", "stage", str(out / "shot.usda"), "-o",
                str(tmp_path / "v.png")).returncode == 0
+
+
+@pytest.mark.parametrize("arc", ["sublayer", "reference"])
+def test_a_layer_named_by_a_variable_expression_is_checked_as_usd_evaluates_it(
+        tmp_path: Path, arc: str) -> None:
+    """An asset path may be an expression (```"./${SHOT}.usda"```) that USD evaluates with the
+    stage's expression variables: the layer it names is checked like any other, and one that
+    is a regular file composes as before."""
+    shots = tmp_path / "shots"
+    shots.mkdir()
+    os.mkfifo(shots / "sh010.usda")
+    good = Sdf.Layer.CreateNew(str(shots / "sh020.usda"))
+    Sdf.PrimSpec(good, "World", Sdf.SpecifierDef, "Xform")
+    good.defaultPrim = "World"
+    good.Save()
+    src = light_stage(shots / "seq.usda")
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    layer.expressionVariables = {"SHOT": "sh010"}
+    if arc == "sublayer":
+        layer.subLayerPaths.append('`"./${SHOT}.usda"`')
+    else:
+        prop = Sdf.PrimSpec(layer.GetPrimAtPath("/World"), "Shot", Sdf.SpecifierDef)
+        prop.referenceList.prependedItems.append(Sdf.Reference('`"./${SHOT}.usda"`'))
+    layer.Save()
+    r = cli("process", str(src), "-o", str(tmp_path / "out"), "-q")
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert f"{shots / 'sh010.usda'}: is not a regular file" in r.stderr, r.stderr
+    layer.expressionVariables = {"SHOT": "sh020"}   # the next shot: a real layer
+    layer.Save()
+    r = cli("process", str(src), "-o", str(tmp_path / "out"), "-q")
+    assert r.returncode == 0, r.stderr

@@ -63,10 +63,13 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
     seen = {root.identifier}
     resolver = Ar.GetResolver()
     queue = [root]
+    stage_vars = dict(root.expressionVariables)
     while queue:
         layer = queue.pop()
         for asset in layer.GetCompositionAssetDependencies():
-            if not asset or asset.startswith("`"):   # an expression: USD evaluates it
+            if asset.startswith("`"):   # an expression: evaluated as USD will
+                asset = evaluated(asset, {**dict(layer.expressionVariables), **stage_vars})
+            if not asset:
                 continue
             identifier = layer.ComputeAbsolutePath(asset)
             resolved = str(resolver.Resolve(identifier)) if identifier else ""
@@ -84,7 +87,7 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
             if found is not None:
                 opened.append(found)
                 queue.append(found)
-        for asset in _clip_assets(layer):
+        for asset in _clip_assets(layer, {**dict(layer.expressionVariables), **stage_vars}):
             identifier = layer.ComputeAbsolutePath(asset)
             for path in _template_matches(identifier) if "#" in asset else [identifier]:
                 resolved = str(resolver.Resolve(path)) if path else ""
@@ -120,7 +123,20 @@ def _clip_specs(spec: Any) -> Iterator[Any]:
                 todo.extend(v.primSpec for v in vset.variants.values())
 
 
-def _clip_assets(layer: Any) -> list[str]:
+def evaluated(expression: str, variables: dict[str, Any]) -> str:
+    """The asset path a variable expression (```"./${SHOT}.usda"```) names, with the
+    expression variables in force (the stage's root layer's over the layer's own), or "" when
+    it names none (USD then reports why)."""
+    from pxr import Sdf
+
+    try:
+        value = Sdf.VariableExpression(expression).Evaluate(variables).value
+    except Exception:   # (a malformed expression: USD reports it as it composes)
+        return ""
+    return value if isinstance(value, str) else ""
+
+
+def _clip_assets(layer: Any, variables: dict[str, Any]) -> list[str]:
     """The asset paths of the value clips `layer` authors: every clip set's clips, manifest and
     template (a template with its ``#`` frame digits, as authored). A text layer that does not
     hold the word "clip" authors none (looked for in its bytes, in C); any other is walked
@@ -143,7 +159,7 @@ def _clip_assets(layer: Any) -> list[str]:
                 if clip_set.get(key):
                     assets.append(clip_set[key])
             out.extend(a if isinstance(a, str) else a.path for a in assets)
-    return [a for a in out if a and not a.startswith("`")]
+    return [evaluated(a, variables) if a.startswith("`") else a for a in out if a]
 
 
 _FRAME_DIGITS = re.compile(r"#+(?:\.#+)?")
