@@ -61,6 +61,7 @@ LDT_TOKEN = re.compile(rb"\S+")       # EULUMDAT: a comma is a decimal point
 KB = 1024
 CLASSES = (("<10KB", 0, 10 * KB), ("10-100KB", 10 * KB, 100 * KB), (">100KB", 100 * KB, 1 << 62))
 PEER = "eulumdat-py+eulumdat-ies"
+GOAL_VS_FLOOR = 1.3
 
 
 def numeric_section(data: bytes, profile: usdies.PhotometricProfile) -> tuple[int, int, bytes, int]:
@@ -281,6 +282,12 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_vs_fromstring": overall["ratio_vs_fromstring"],
         "ratio_vs_floor_mixed": overall["ratio_vs_floor_mixed"],
         "ratio_vs_peer": overall.get("ratio_vs_peer"),
+        # issue 13's goals: overall within 1.3x of the floor, and no slower than the peer in
+        # any size class
+        "floor_goal": GOAL_VS_FLOOR,
+        "floor_goal_met": bool(overall["ratio_vs_floor"] <= GOAL_VS_FLOOR),
+        "peer_goal_met": None if peer is None else all(
+            row.get("ratio_vs_peer", 0.0) <= 1.0 for row in classes.values()),
         "classes": classes,
         "by_format": by_format,
     }
