@@ -395,13 +395,14 @@ class _Reader:
                     else "1000 lm (no lamp sets) / 1000")
             return f"{what} x the conversion factor {factor:g} (line {h.conv_line})"
 
-        quick = quick_candela(table, scale, (lo, hi), plain_numbers(self.data, start))
+        plain = plain_numbers(self.data, start)
+        quick = quick_candela(table, scale, (lo, hi), plain)
         cand = quick if quick is not None else finish_candela(
             rep, raw_cd, table, scale, _WORDS, token=lambda k: token(mc + ng + k),
             offset_of=lambda k: offset_of(mc + ng + k), scale_name=scale_name,
             overflow=lambda: f"the first lamp set's flux {flux:g} lm (line 29) / 1000 x the "
                              f"conversion factor {factor:g} overflows",
-            overflow_line=h.conv_line, bounds=(lo, hi), plain=plain_numbers(self.data, start))
+            overflow_line=h.conv_line, bounds=(lo, hi), plain=plain)
         first = h.sets[0] if h.sets else None
         # A negative lamp count marks absolute photometry: the flux is then the luminaire's.
         absolute = first is not None and first.count < 0

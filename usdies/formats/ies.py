@@ -451,8 +451,8 @@ class _Reader:
         old = version in ("LM-63-1986", "LM-63-1991")
         blp = third if old else None
         scale = multiplier * ballast * (third if old else 1.0)
-        quick = quick_candela(cand, scale, (lo, hi),
-                              tilt is None and plain_numbers(data, start))
+        plain = plain_numbers(data, start)
+        quick = quick_candela(cand, scale, (lo, hi), tilt is None and plain)
         cand = quick if quick is not None else finish_candela(
             rep, raw_cd, cand, scale, _WORDS, token=lambda k: self._token(first + k),
             offset_of=lambda k: self._offset(first + k),
@@ -461,7 +461,7 @@ class _Reader:
                              f"{' x ballast-lamp factor' if old else ''}) is {scale:g}: more "
                              f"than the limit of {MAX_CANDELA:g} cd once applied",
             overflow_offset=lambda: self._offset(idx - 11), tilt=tilt,
-            tilt_offset=self.start - 1, bounds=(lo, hi), plain=plain_numbers(data, start))
+            tilt_offset=self.start - 1, bounds=(lo, hi), plain=plain)
         if scale <= 0:
             rep.note("bad-multiplier", Severity.ERROR,
                      f"candela scale (multiplier x ballast factor) is {scale:g}; expected > 0",

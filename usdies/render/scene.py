@@ -8,7 +8,6 @@ baked results.
 from __future__ import annotations
 
 import os
-import stat
 from typing import Any
 
 import numpy as np
@@ -110,17 +109,11 @@ def read_texture(path: str) -> FloatArray:
     import OpenImageIO as oiio
 
     from ..usd.assets import read_asset, split_package
+    from ..usd.layers import check_regular
 
     inner = split_package(path)[1]
     if inner is None:
-        try:
-            regular = stat.S_ISREG(os.stat(path).st_mode)
-        except OSError as exc:
-            raise UsdiesError(f"{path}: cannot read the baked texture: "
-                              f"{exc.strerror or exc}") from None
-        if not regular:   # OpenImageIO would block on a FIFO
-            raise UsdiesError(f"{path}: is not a regular file (a FIFO, socket or device), "
-                              "expected the baked texture")
+        check_regular(path, "the baked texture")   # OpenImageIO would block on a FIFO
         return _pixels(oiio.ImageBuf(path), path)
     import tempfile
 

@@ -23,19 +23,23 @@ from typing import Any
 from ..errors import UsdiesError
 from .assets import split_package
 
-__all__ = ["open_layers", "open_stage"]
+__all__ = ["check_regular", "open_layers", "open_stage"]
 
 
-def _check_file(path: str, what: str) -> None:
+def check_regular(path: str, expected: str) -> None:
+    """Raise a UsdiesError when `path` is a directory, a FIFO, a socket or a device (`expected`
+    says what it should have been: "a layer (named by ...)"), without opening it: opening a
+    FIFO blocks for as long as its other end stays open. A path not on disk passes (a URI, or
+    missing: whoever opens it reports that)."""
     try:
         st = os.stat(path)
     except OSError:
-        return   # not on disk (a URI, or missing: USD reports what it cannot open)
+        return
     if stat.S_ISDIR(st.st_mode):
-        raise UsdiesError(f"{path}: is a directory, expected a layer ({what})")
+        raise UsdiesError(f"{path}: is a directory, expected {expected}")
     if not stat.S_ISREG(st.st_mode):
         raise UsdiesError(f"{path}: is not a regular file (a FIFO, socket or device), "
-                          f"expected a layer ({what})")
+                          f"expected {expected}")
 
 
 def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = None
@@ -52,7 +56,7 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
     """
     from pxr import Ar, Sdf
 
-    _check_file(stage_path, "the stage")
+    check_regular(stage_path, "a layer (the stage)")
     try:
         root = Sdf.Layer.FindOrOpen(stage_path)
     except Exception as exc:   # (a Tf error: the layer does not parse)
@@ -66,9 +70,10 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
     stage_vars = dict(root.expressionVariables)
     while queue:
         layer = queue.pop()
+        variables = {**dict(layer.expressionVariables), **stage_vars}
         for asset in layer.GetCompositionAssetDependencies():
             if asset.startswith("`"):   # an expression: evaluated as USD will
-                asset = evaluated(asset, {**dict(layer.expressionVariables), **stage_vars})
+                asset = evaluated(asset, variables)
             if not asset:
                 continue
             identifier = layer.ComputeAbsolutePath(asset)
@@ -79,7 +84,8 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
             if not resolved or resolved in seen:
                 continue
             seen.add(resolved)
-            _check_file(split_package(resolved)[0], f"named by {layer.identifier} as {asset}")
+            check_regular(split_package(resolved)[0],
+                          f"a layer (named by {layer.identifier} as {asset})")
             try:
                 found = Sdf.Layer.FindOrOpen(resolved)
             except Exception:   # (Tf errors: USD reports it when it composes the stage)
@@ -87,14 +93,15 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
             if found is not None:
                 opened.append(found)
                 queue.append(found)
-        for asset in _clip_assets(layer, {**dict(layer.expressionVariables), **stage_vars}):
+        for asset in _clip_assets(layer, variables):
             identifier = layer.ComputeAbsolutePath(asset)
             for path in _template_matches(identifier) if "#" in asset else [identifier]:
                 resolved = str(resolver.Resolve(path)) if path else ""
                 if resolved and resolved not in seen:
                     seen.add(resolved)
-                    _check_file(split_package(resolved)[0],
-                                f"a value clip named by {layer.identifier} as {asset}")
+                    check_regular(split_package(resolved)[0],
+                                  f"a layer (a value clip named by {layer.identifier} as "
+                                  f"{asset})")
     return opened
 
 

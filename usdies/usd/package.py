@@ -52,7 +52,7 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     """
     from pxr import Sdf, UsdUtils
 
-    from .layers import open_layers
+    from .layers import check_regular, open_layers
 
     ensure_registered()
     if not output.lower().endswith(".usdz"):
@@ -67,13 +67,13 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     # what UsdUtils copies into the package: a FIFO or a device among the assets (a profile,
     # a texture) would block it for good
     _layers, assets, _unresolved = UsdUtils.ComputeAllDependencies(Sdf.AssetPath(source))
-    for asset in assets:
-        path = split_package(str(asset))[0]
-        if not profiles and path.lower().endswith(PROFILE_SUFFIXES):
-            continue   # left out of the package: never read
-        if os.path.exists(path) and not os.path.isfile(path):
-            raise UsdiesError(f"{stage_path}: cannot package the stage: {path}: is not a "
-                              "regular file (a FIFO, socket or device)")
+    try:
+        for asset in assets:
+            path = split_package(str(asset))[0]
+            if profiles or not path.lower().endswith(PROFILE_SUFFIXES):  # (else never read)
+                check_regular(path, "a file to package")
+    except UsdiesError as exc:
+        raise UsdiesError(f"{stage_path}: cannot package the stage: {exc}") from None
 
     def keep(_layer: Any, info: Any) -> Any:
         if not profiles and str(info.assetPath).lower().endswith(PROFILE_SUFFIXES):
