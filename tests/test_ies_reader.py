@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ies_text import ies_text
+from ies_text import ies_text, ldt_text
 from scaling import python_lines, time_ratio
 
 import usdies
@@ -240,6 +240,29 @@ def test_non_numeric_value_names_line_and_column() -> None:
 def test_non_finite_values_are_errors(bad: str) -> None:
     with pytest.raises(ParseError, match="finite"):
         read(ies_text(per_line=5).replace("100 101 102", f"100 {bad} 102"))
+
+
+@pytest.mark.parametrize("angles", [(0, "inf", "inf", 90), (0, "-inf", "-inf", 90),
+                                    (0, "inf", "-inf", 90), (0, "nan", "nan", 90)])
+def test_infinite_angles_inside_are_errors_without_a_numpy_warning(
+        angles: tuple[object, ...]) -> None:
+    """Two infinities in a row inside the angles (inf - inf is no step) are a ParseError,
+    and nothing else: no RuntimeWarning, which a pipeline run with -W error would raise
+    instead (the angle checks used to subtract them)."""
+    import warnings
+
+    text = ies_text(vertical=(0, 30, 60, 90), per_line=100)
+    text = text.replace("0 30 60 90", " ".join(map(str, angles)), 1)
+    ldt = ldt_text(gammas=(0, 30, 60, 90)).splitlines()
+    first = next(i for i, line in enumerate(ldt) if i > 41 and line.strip() == "30")
+    ldt[first:first + 2] = [str(a) for a in angles[1:3]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ParseError, match="finite") as e:
+            read(text)
+        assert e.value.line == 5
+        with pytest.raises(ParseError, match="finite"):
+            usdies.read_profile(("\n".join(ldt) + "\n").encode(), format="eulumdat")
 
 
 @pytest.mark.parametrize("vertical,message", [

@@ -232,3 +232,42 @@ def test_the_quick_candela_path_takes_the_common_case_and_leaves_the_rest() -> N
     frozen.setflags(write=False)
     assert C.quick_candela(frozen, 2.0, (1.0, 2.0), True) is None
     assert C.quick_candela(frozen, 1.0, (1.0, 2.0), True) is frozen
+
+
+_ANGLE = st.one_of(st.floats(-400, 400), st.sampled_from(
+    [0.0, 90.0, 180.0, 360.0, -90.0, 1e-7, 180.0 + 1e-7, float("nan"), float("inf")]))
+
+
+@settings(max_examples=400, deadline=None)
+@given(first=st.lists(_ANGLE, min_size=1, max_size=6), second=st.lists(_ANGLE, min_size=1,
+                                                                        max_size=6),
+       ranges=st.sampled_from([((0.0, 180.0), (0.0, 360.0)), ((-90.0, 90.0), (-90.0, 90.0))]),
+       sort=st.booleans())
+def test_the_angle_pair_check_is_two_angle_checks(first: list[float], second: list[float],
+                                                  ranges: tuple[tuple[float, float], ...],
+                                                  sort: bool) -> None:
+    """angle_pair_ok on two sets listed one after the other says what angles_ok says of each
+    (whatever the step from the last of the first set to the first of the second)."""
+    from usdies.formats import _common as C
+
+    if sort:  # mostly valid sets, so that the True side is exercised as well
+        first, second = sorted(first), sorted(second)
+    values = np.array(first + second)
+    expected = C.angles_ok(np.array(first), *ranges[0]) and \
+        C.angles_ok(np.array(second), *ranges[1])
+    assert C.angle_pair_ok(values, len(first), len(second), *ranges) is expected
+    assert values.tolist() == first + second or np.isnan(values).any()  # not written to
+
+
+def test_the_angle_pair_check_ignores_the_step_between_the_sets() -> None:
+    from usdies.formats import _common as C
+
+    v = np.array([0.0, 45.0, 90.0, 0.0, 90.0])  # vertical 0..90, then horizontal 0, 90
+    assert C.angle_pair_ok(v, 3, 2, (0.0, 180.0), (0.0, 360.0))
+    assert C.angle_pair_ok(np.array([90.0, 0.0]), 1, 1, (0.0, 180.0), (0.0, 360.0))
+    assert not C.angle_pair_ok(np.array([0.0, 90.0, 90.0, 0.0]), 3, 1, (0.0, 180.0),
+                               (0.0, 360.0))          # a repeated vertical angle
+    assert not C.angle_pair_ok(np.array([0.0, 90.0, 0.0, 0.0]), 2, 2, (0.0, 180.0),
+                               (0.0, 360.0))          # a repeated horizontal angle
+    assert not C.angle_pair_ok(np.array([0.0, 190.0, 0.0]), 2, 1, (0.0, 180.0),
+                               (0.0, 360.0))          # out of range

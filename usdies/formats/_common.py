@@ -477,7 +477,8 @@ def quick_candela(table: FloatArray, scale: float, bounds: tuple[float, float],
                   plain: bool) -> FloatArray | None:
     """:func:`finish_candela`'s result where it would find nothing to say, without its
     message makers (the closures a reader builds for them cost more than a small file's
-    scaling): `table` x `scale` when the values (smallest and largest: `bounds`) are none below
+    scaling): `table` x `scale` when the values (`bounds`: at most their smallest, at least
+    their largest; a reader passes those of every number it read, angles too) are none below
     0, the peak times `scale` (at least 1e-7) is within MAX_CANDELA, they are `plain` (no
     subnormal can come of them) and no TILT factor is to be checked (the caller's part:
     `plain` false with TILT data). Scaled in place, as finish_candela does: only the reader's
@@ -518,8 +519,29 @@ def angles_ok(angles: FloatArray, lo: float, hi: float) -> bool:
     n = angles.size
     if not (lo - ANGLE_EPS <= angles.item(0) and angles.item(n - 1) <= hi + ANGLE_EPS):
         return False  # NaN compares false too
-    # increasing, so the ends bound every angle
-    return n == 1 or float(reduce_min(angles[1:] - angles[:-1])) > ANGLE_EPS
+    # increasing, so the ends bound every angle (finite first: inf - inf would warn)
+    return n == 1 or (math.isfinite(reduce_max(angles)) and math.isfinite(reduce_min(angles))
+                      and float(reduce_min(angles[1:] - angles[:-1])) > ANGLE_EPS)
+
+
+def angle_pair_ok(values: FloatArray, n1: int, n2: int, first: tuple[float, float],
+                  second: tuple[float, float]) -> bool:
+    """:func:`angles_ok` of two sets of angles at once: ``values[:n1]`` in the range `first`
+    and ``values[n1:n1 + n2]`` in `second` (degrees; at least one angle each), as a file
+    lists them, one after the other, all of them finite (the caller's part: inf - inf would
+    warn). One subtraction and one minimum for both (the step from the last angle of one set
+    to the first of the other is left out): a small file's arrays cost a numpy call more than
+    their values."""
+    n = n1 + n2
+    if not (first[0] - ANGLE_EPS <= values.item(0) and values.item(n1 - 1) <= first[1] + ANGLE_EPS
+            and second[0] - ANGLE_EPS <= values.item(n1)
+            and values.item(n - 1) <= second[1] + ANGLE_EPS):
+        return False  # NaN compares false too
+    if n == 2:
+        return True
+    steps = values[1:n] - values[:n - 1]
+    steps[n1 - 1] = math.inf  # from one set to the other: no step
+    return float(reduce_min(steps)) > ANGLE_EPS
 
 
 def check_angles(rep: Reporter, angles: FloatArray, plural: str, lo: float, hi: float,
@@ -529,7 +551,8 @@ def check_angles(rep: Reporter, angles: FloatArray, plural: str, lo: float, hi: 
     offset, `suffix` ends the out-of-range message (" for type C")."""
     if angles_ok(angles, lo, hi):
         return
-    d = np.diff(angles)
+    with np.errstate(invalid="ignore"):  # inf - inf is NaN, no step: said as not finite
+        d = np.diff(angles)
     if (d <= ANGLE_EPS).any():
         k = int(np.argmax(d <= ANGLE_EPS)) + 1
         if (d == 0).all():

@@ -48,7 +48,7 @@ from ._common import (
     Source,
     Tokens,
     TooFewTokens,
-    angles_ok,
+    angle_pair_ok,
     check_angles,
     check_finite,
     decode_line,
@@ -371,10 +371,12 @@ class _Reader:
         c_all = values[:mc]
         gamma = values[mc:mc + ng]
         raw_cd = values[mc + ng:]
-        lo, hi = float(reduce_min(raw_cd)), float(reduce_max(raw_cd))
+        # bounds of every number read, the angles' too: finite bounds say that all of them
+        # are finite, and they bound the candela values (for quick_candela)
+        lo, hi = float(reduce_min(values)), float(reduce_max(values))
         # finite, increasing angles in range: none of the checks below would speak
-        fast = math.isfinite(lo) and math.isfinite(hi) and angles_ok(c_all, 0.0, 360.0) \
-            and angles_ok(gamma, 0.0, 180.0)
+        fast = math.isfinite(lo) and math.isfinite(hi) and angle_pair_ok(
+            values, mc, ng, (0.0, 360.0), (0.0, 180.0))
         if not fast:
             check_finite(rep, values, token, offset_of)
         if trailing:
@@ -402,7 +404,7 @@ class _Reader:
             offset_of=lambda k: offset_of(mc + ng + k), scale_name=scale_name,
             overflow=lambda: f"the first lamp set's flux {flux:g} lm (line 29) / 1000 x the "
                              f"conversion factor {factor:g} overflows",
-            overflow_line=h.conv_line, bounds=(lo, hi), plain=plain)
+            overflow_line=h.conv_line, plain=plain)
         first = h.sets[0] if h.sets else None
         # A negative lamp count marks absolute photometry: the flux is then the luminaire's.
         absolute = first is not None and first.count < 0

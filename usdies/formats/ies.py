@@ -48,7 +48,7 @@ from ._common import (
     Source,
     Tokens,
     TooFewTokens,
-    angles_ok,
+    angle_pair_ok,
     check_angles,
     check_finite,
     decode_line,
@@ -421,11 +421,13 @@ class _Reader:
         first = idx + nv + nh  # the token index of the first candela value
         raw_cd = values[nv + nh:]
         cand = raw_cd.reshape(nh, nv)
-        lo, hi = float(reduce_min(raw_cd)), float(reduce_max(raw_cd))
-        (vlo, vhi), (hlo, hhi) = _ANGLE_RANGES[ptype]
+        # bounds of every number read, the angles' too: finite bounds say that all of them
+        # are finite, and they bound the candela values (for quick_candela)
+        lo, hi = float(reduce_min(values)), float(reduce_max(values))
+        v_range, h_range = _ANGLE_RANGES[ptype]
         # finite, increasing angles in range: then none of the checks below would speak
-        fast = math.isfinite(lo) and math.isfinite(hi) and angles_ok(vert, vlo, vhi) \
-            and angles_ok(horiz, hlo, hhi)
+        fast = math.isfinite(lo) and math.isfinite(hi) and angle_pair_ok(
+            values, nv, nh, v_range, h_range)
         if not fast:
             check_finite(rep, values, lambda k: self._token(idx + k),
                          lambda k: self._offset(idx + k))
@@ -461,7 +463,7 @@ class _Reader:
                              f"{' x ballast-lamp factor' if old else ''}) is {scale:g}: more "
                              f"than the limit of {MAX_CANDELA:g} cd once applied",
             overflow_offset=lambda: self._offset(idx - 11), tilt=tilt,
-            tilt_offset=self.start - 1, bounds=(lo, hi), plain=plain)
+            tilt_offset=self.start - 1, plain=plain)
         if scale <= 0:
             rep.note("bad-multiplier", Severity.ERROR,
                      f"candela scale (multiplier x ballast factor) is {scale:g}; expected > 0",
