@@ -620,3 +620,74 @@ def test_a_layer_named_by_a_variable_expression_is_checked_as_usd_evaluates_it(
     layer.Save()
     r = cli("process", str(src), "-o", str(tmp_path / "out"), "-q")
     assert r.returncode == 0, r.stderr
+
+
+def _expression_layers(folder: Path, case: str) -> tuple[Path, str]:
+    """A stage whose arcs USD evaluates with expression variables composed across arcs: the
+    root stage path and the name of the layer USD opens through the expression."""
+    def layer(name: str, variables: dict[str, str] | None = None, ref: str | None = None,
+              sub: str | None = None) -> None:
+        lr = Sdf.Layer.CreateNew(str(folder / name))
+        prim = Sdf.PrimSpec(lr, "W", Sdf.SpecifierDef, "Xform")
+        lr.defaultPrim = "W"
+        if variables:
+            lr.expressionVariables = variables
+        if ref:
+            prim.referenceList.prependedItems.append(Sdf.Reference(ref))
+        if sub:
+            lr.subLayerPaths.append(sub)
+        lr.Save()
+
+    for name in ("fromB.usda", "fromC.usda", "fromRoot.usda", "fromS.usda"):
+        layer(name)
+    expr = '`"./${X}.usda"`'
+    if case == "a referenced layer's variables override those of the layer it references":
+        layer("C.usda", {"X": "fromC"}, ref=expr)
+        layer("B.usda", {"X": "fromB"}, ref="./C.usda")
+        layer("root.usda", {"Y": "1"}, ref="./B.usda")
+        return folder / "root.usda", "fromB.usda"
+    if case == "the stage's variables override every referenced layer's":
+        layer("C.usda", {"X": "fromC"}, ref=expr)
+        layer("B.usda", {"X": "fromB"}, ref="./C.usda")
+        layer("root.usda", {"X": "fromRoot"}, ref="./B.usda")
+        return folder / "root.usda", "fromRoot.usda"
+    if case == "a sublayer's own variables are not its layer stack's":
+        layer("S.usda", {"X": "fromS"}, ref=expr)
+        layer("root.usda", {"X": "fromRoot"}, sub="./S.usda")
+        return folder / "root.usda", "fromRoot.usda"
+    assert case == "a referenced layer's sublayer sees the referenced stack's variables"
+    layer("S.usda", {"X": "fromS"}, ref=expr)
+    layer("B.usda", {"X": "fromB"}, sub="./S.usda")
+    layer("root.usda", {"Y": "1"}, ref="./B.usda")
+    return folder / "root.usda", "fromB.usda"
+
+
+@pytest.mark.parametrize("case", [
+    "a referenced layer's variables override those of the layer it references",
+    "the stage's variables override every referenced layer's",
+    "a sublayer's own variables are not its layer stack's",
+    "a referenced layer's sublayer sees the referenced stack's variables"])
+def test_expression_variables_compose_across_arcs_as_usd_composes_them(
+        tmp_path: Path, case: str) -> None:
+    """The layer check evaluates an expression with the variables USD composes for the layer
+    stack it is in (a stack's root layer's; those of a referencing stack override a
+    referenced one's), so it checks the very layer USD opens: a FIFO there is refused
+    (open_layers raises; USD would block opening it), and with regular files every layer
+    USD uses was checked. (The check once used the stage's variables over the layer's own:
+    it looked at fromC.usda or fromS.usda while USD opened another.)"""
+    from pxr import Usd
+
+    from usdies.errors import UsdiesError
+    from usdies.usd.layers import open_layers
+
+    root, target = _expression_layers(tmp_path, case)
+    held = open_layers(str(root))
+    checked = {Path(lr.realPath) for lr in held}
+    stage = Usd.Stage.Open(str(root))
+    used = {Path(lr.realPath) for lr in stage.GetUsedLayers() if lr.realPath}
+    del stage, held
+    assert tmp_path / target in used and used <= checked, (used, checked)
+    (tmp_path / target).unlink()
+    os.mkfifo(tmp_path / target)
+    with pytest.raises(UsdiesError, match=f"{tmp_path / target}: is not a regular"):
+        open_layers(str(root))

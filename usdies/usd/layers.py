@@ -64,16 +64,20 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
     if root is None:
         return []
     opened = [root]
-    seen = {root.identifier}
+    found_at: dict[str, Any] = {root.identifier: root}   # resolved path -> layer (or None)
+    clips: set[str] = set()
     resolver = Ar.GetResolver()
-    queue = [root]
-    stage_vars = dict(root.expressionVariables)
+    # Expression variables as USD composes them: a layer stack's come from its root layer
+    # (a sublayer's own are ignored), and a referenced or payloaded layer roots a stack of its
+    # own, whose variables those of the stack referencing it override. A layer is walked once
+    # for each set of variables it is reached with (its arcs may name other layers then).
+    queue = [(root, dict(root.expressionVariables))]
+    walked = {(root.identifier, _variables_key(queue[0][1]))}
     while queue:
-        layer = queue.pop()
-        variables = {**dict(layer.expressionVariables), **stage_vars}
-        for asset in layer.GetCompositionAssetDependencies():
-            if asset.startswith("`"):   # an expression: evaluated as USD will
-                asset = evaluated(asset, variables)
+        layer, variables = queue.pop()
+        sublayers = set(layer.subLayerPaths)
+        for authored in layer.GetCompositionAssetDependencies():
+            asset = evaluated(authored, variables) if authored.startswith("`") else authored
             if not asset:
                 continue
             identifier = layer.ComputeAbsolutePath(asset)
@@ -81,24 +85,32 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
             if search_assets is not None and resolved and not asset.startswith(("./", "../")) \
                     and not os.path.isabs(asset) and "://" not in asset:
                 search_assets.append((asset, resolved))
-            if not resolved or resolved in seen:
+            if not resolved:
                 continue
-            seen.add(resolved)
-            check_regular(split_package(resolved)[0],
-                          f"a layer (named by {layer.identifier} as {asset})")
-            try:
-                found = Sdf.Layer.FindOrOpen(resolved)
-            except Exception:   # (Tf errors: USD reports it when it composes the stage)
-                found = None
-            if found is not None:
-                opened.append(found)
-                queue.append(found)
+            if resolved not in found_at:
+                check_regular(split_package(resolved)[0],
+                              f"a layer (named by {layer.identifier} as {asset})")
+                try:
+                    found_at[resolved] = Sdf.Layer.FindOrOpen(resolved)
+                except Exception:   # (Tf errors: USD reports it when it composes the stage)
+                    found_at[resolved] = None
+                if found_at[resolved] is not None:
+                    opened.append(found_at[resolved])
+            found = found_at[resolved]
+            if found is None:
+                continue
+            inner = variables if authored in sublayers else \
+                {**dict(found.expressionVariables), **variables}
+            key = (resolved, _variables_key(inner))
+            if key not in walked:
+                walked.add(key)
+                queue.append((found, inner))
         for asset in _clip_assets(layer, variables):
             identifier = layer.ComputeAbsolutePath(asset)
             for path in _template_matches(identifier) if "#" in asset else [identifier]:
                 resolved = str(resolver.Resolve(path)) if path else ""
-                if resolved and resolved not in seen:
-                    seen.add(resolved)
+                if resolved and resolved not in found_at and resolved not in clips:
+                    clips.add(resolved)   # checked, not opened: USD reads no arc of a clip
                     check_regular(split_package(resolved)[0],
                                   f"a layer (a value clip named by {layer.identifier} as "
                                   f"{asset})")
@@ -130,10 +142,15 @@ def _clip_specs(spec: Any) -> Iterator[Any]:
                 todo.extend(v.primSpec for v in vset.variants.values())
 
 
+def _variables_key(variables: dict[str, Any]) -> str:
+    """A set of expression variables as a key (their values may be lists: not hashable)."""
+    return repr(sorted(variables.items()))
+
+
 def evaluated(expression: str, variables: dict[str, Any]) -> str:
     """The asset path a variable expression (```"./${SHOT}.usda"```) names, with the
-    expression variables in force (the stage's root layer's over the layer's own), or "" when
-    it names none (USD then reports why)."""
+    expression variables in force for the layer stack it is authored in, or "" when it names
+    none (USD then reports why)."""
     from pxr import Sdf
 
     try:
