@@ -1,4 +1,5 @@
-"""Fuzzing the readers (issue 6): mutated corpus files parse or raise UsdiesError, nothing else.
+"""Fuzzing the readers (issue 6): mutated corpus files parse or raise UsdiesError, nothing else
+(and warn nothing on the way: a RuntimeWarning is an exception under ``-W error``).
 
 The fuzzing engine is benchmarks/fuzzing.py (imported as a plain module: pytest puts
 benchmarks/ on sys.path); its long run, benchmarks/fuzz.py, does 100,000 inputs. Here are
@@ -58,6 +59,8 @@ def test_mutated_corpus_files_parse_or_raise_usdies_error(tmp_path: Path) -> Non
                             folder=folder if by_path == 0 else None, suffix=files[k].suffix,
                             tilt=b"1\n3\n0 45 90\n1.0 0.9 0.8\n")
         assert out.status in ("parsed", "usdies-error"), describe(out, kinds, files[k].name)
+        # nor a numpy warning on the way: under -W error it would be raised instead
+        assert not out.runtime_warnings, (files[k].name, kinds, out.runtime_warnings)
         if out.status == "parsed":
             assert out.flux is not None and math.isfinite(out.flux) and out.flux >= 0
 
@@ -81,6 +84,8 @@ def test_the_long_runs_first_inputs_pass_too(tmp_path: Path) -> None:
                             tilt=inp.tilt)
         if out.status not in ("parsed", "usdies-error"):
             bad.append(f"input {i} ({inp.seed_file}, {inp.kind}): {out.error}")
+        elif out.runtime_warnings:   # raised instead under -W error
+            bad.append(f"input {i} ({inp.seed_file}, {inp.kind}): {out.runtime_warnings}")
     assert not bad, "\n".join(bad)
 
 
