@@ -235,7 +235,8 @@ def test_the_quick_candela_path_takes_the_common_case_and_leaves_the_rest() -> N
 
 
 _ANGLE = st.one_of(st.floats(-400, 400), st.sampled_from(
-    [0.0, 90.0, 180.0, 360.0, -90.0, 1e-7, 180.0 + 1e-7, float("nan"), float("inf")]))
+    [0.0, 90.0, 180.0, 360.0, -90.0, 1e-7, 180.0 + 1e-7]))
+"""Finite angles: angle_pair_ok's callers have checked that every number is (see below)."""
 
 
 @settings(max_examples=400, deadline=None)
@@ -271,3 +272,16 @@ def test_the_angle_pair_check_ignores_the_step_between_the_sets() -> None:
                                (0.0, 360.0))          # a repeated horizontal angle
     assert not C.angle_pair_ok(np.array([0.0, 190.0, 0.0]), 2, 1, (0.0, 180.0),
                                (0.0, 360.0))          # out of range
+
+
+@pytest.mark.parametrize("inside", [[np.inf, np.inf], [-np.inf, -np.inf], [np.nan, np.nan],
+                                    [np.inf, -np.inf], [np.nan, 10.0]])
+def test_angles_that_are_not_finite_fail_the_angle_check_without_a_warning(
+        inside: list[float]) -> None:
+    import warnings
+
+    from usdies.formats import _common as C
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert not C.angles_ok(np.array([0.0, *inside, 90.0]), 0.0, 180.0)
