@@ -120,3 +120,23 @@ def test_console_script_and_module_entry_point(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, "-m", "usdies", "inspect", "--json", str(good),
                         str(bad)], capture_output=True, text=True, check=False)
     assert r.returncode == 1 and len(r.stdout.splitlines()) == 2
+
+
+@pytest.mark.parametrize("json_out", [False, True])
+def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path: Path,
+                                                          json_out: bool) -> None:
+    """`usdies inspect ... | head -1`: when the pipe's reader closes it, the command stops
+    with status 141 (128 + SIGPIPE, as a shell reports a command that signal ended) and says
+    nothing (it said "error: Broken pipe", and the interpreter's last flush could complain
+    again)."""
+    ies, ldt, _ = files(tmp_path)
+    many = [str(ies), str(ldt)] * 400    # more output than a pipe holds
+    proc = subprocess.Popen([sys.executable, "-m", "usdies", "inspect",
+                             *(["--json"] if json_out else []), *many],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.read(10)
+    proc.stdout.close()   # the reader goes away, as head does
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141, err
+    assert err == "", err

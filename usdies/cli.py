@@ -554,6 +554,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+SIGPIPE_STATUS = 141
+"""The exit status when the output's reader has gone (a broken pipe): 128 + SIGPIPE, what a
+shell reports for a command that signal ended."""
+
+
+def _silence(stream: TextIO) -> None:
+    """Point the process's standard output at /dev/null when `stream` is it, so that the
+    interpreter's last flush finds no broken pipe to complain of ("Exception ignored ...")."""
+    if stream is not sys.stdout:
+        return
+    try:
+        fd = stream.fileno()
+    except (OSError, ValueError):
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+    finally:
+        os.close(devnull)
+
+
 def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
          stderr: TextIO | None = None) -> int:
     """Run the command line with `argv` (default: ``sys.argv[1:]``); return the exit status."""
@@ -567,9 +588,15 @@ def main(argv: Sequence[str] | None = None, *, stdout: TextIO | None = None,
         return int(exc.code) if isinstance(exc.code, int) else 2
     try:
         status: int = args.run(args, out, err)
+        out.flush()   # a broken pipe shows here, not in the interpreter's last flush
     except UsdiesError as exc:   # a usage error found past the parser, a file it names
         print(f"error: {exc}", file=err)
         return 1
+    except BrokenPipeError:
+        # whoever read the output went away (`usdies inspect ... | head`): stop quietly, with
+        # the status a shell gives a command that SIGPIPE ended, as other tools do
+        _silence(out)
+        return SIGPIPE_STATUS
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"error: {where}{exc.strerror or exc}", file=err)
