@@ -459,3 +459,92 @@ def test_the_progress_bar_counts_lights_from_worker_processes(
     assert "a.usda: authoring" in err and "light" in err     # the long stage, per light
     assert "b.usda" not in err                                # a short one shows no light bar
     assert "2/2" in err                                        # and the stages bar
+
+
+def test_names_with_spaces_and_accents_go_through_the_whole_pipeline(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Folders and files named as people name them (spaces, accents, a degree sign, CJK), for
+    the shot, a studio library profile, the output folder and the package: processed,
+    every authored asset path resolves to its file, usdies' validators find nothing, and in
+    each package (baked, and --with-profiles) USD resolves the textures (and the renderer
+    profiles) inside it."""
+    import zipfile
+
+    lib = tmp_path / "Bibliothèque lumières" / "Projecteurs 日本"
+    lib.mkdir(parents=True)
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", lib / "Lumière spot 15°.ies")
+    monkeypatch.delenv("USDIES_ALLOWED_ROOTS", raising=False)
+    monkeypatch.setenv("USDIES_CONFIG", str(tmp_path / "no-config.toml"))
+    shot = stage_file(tmp_path / "Éclairage Studio" / "séq 01" / "plan 010 éclairage.usda", {
+        "Spot": {"photometric:file": (vt.Asset, Sdf.AssetPath(str(lib / "Lumière spot 15°.ies")))},
+        "Panneau": {"photometric:file": (vt.Asset, Sdf.AssetPath("./profiles/office_panel.ldt"))}})
+    out = tmp_path / "sortie é"
+    assert main(["process", str(shot), "-o", str(out), "-q", "--allow-root",
+                 str(lib.parent)]) == 0
+    stage = Usd.Stage.Open(str(out / "plan 010 éclairage.usda"))
+    for name in ("Spot", "Panneau"):
+        prim = stage.GetPrimAtPath(f"/World/{name}")
+        assert prim.GetAttribute(S.BAKED["layout"]).Get() in ("1d", "2d")
+        for attr in (S.BAKED["texture"], "inputs:shaping:ies:file"):
+            asset = prim.GetAttribute(attr).Get()
+            assert asset.resolvedPath and Path(asset.resolvedPath).is_file(), (name, attr)
+    assert validate_stage(stage, builtin=False) == []
+    for extra in ([], ["--with-profiles"]):
+        package = tmp_path / f"paquet é{len(extra)}.usdz"
+        assert main(["package", str(out / "plan 010 éclairage.usda"), "-o", str(package),
+                     *extra]) == 0
+        # USD writes the names as UTF-8 without the zip flag that says so (OpenUSD issue
+        # 3774): usdies sets it, so that zip tools read (and extract) the names the layers use
+        with zipfile.ZipFile(package) as z:
+            assert z.testzip() is None
+            names = z.namelist()
+            assert all(i.flag_bits & 0x800 for i in z.infolist() if not i.filename.isascii())
+            z.extractall(tmp_path / f"extracted{len(extra)}")
+        assert "plan 010 éclairage.photometric.usda" in names, names
+        extracted = Usd.Stage.Open(str(tmp_path / f"extracted{len(extra)}" / names[0]))
+        assert {p.GetName() for p in extracted.Traverse()} >= {"Spot", "Panneau"}
+        assert sum(n.endswith(".png") for n in names) == 2, names
+        packed = Usd.Stage.Open(str(package))
+        for name in ("Spot", "Panneau"):
+            prim = packed.GetPrimAtPath(f"/World/{name}")
+            texture = prim.GetAttribute(S.BAKED["texture"]).Get().resolvedPath
+            assert texture.startswith(f"{package}[") and texture.endswith(".png]"), texture
+            ies = prim.GetAttribute("inputs:shaping:ies:file").Get()
+            if extra:   # the renderer-facing profile, inside the package
+                assert ies.resolvedPath.startswith(f"{package}[") and \
+                    ies.resolvedPath.endswith(".ies]"), ies
+            else:       # a baked package: the profile paths left empty
+                assert ies is None or not ies.path, ies
+
+
+def test_a_profile_with_an_accented_name_is_read_from_a_usdz_usd_wrote(tmp_path: Path) -> None:
+    """USD's zip writer stores names as UTF-8 without the zip flag that says so (OpenUSD issue
+    3774), so Python's zipfile lists "profils/Lumière 15°.ies" as code page 437: usdies finds
+    a packaged file by its name's bytes, as USD does, and mark_utf8_names sets the flag
+    (on the entries that need it, once) without changing what USD reads."""
+    import zipfile
+
+    from usdies.usd.assets import read_asset
+    from usdies.usd.package import mark_utf8_names
+
+    spot = (PROFILES / "gallery_spot_15.ies").read_bytes()
+    package = tmp_path / "bibliothèque.usdz"
+    writer = Sdf.ZipFileWriter.CreateNew(str(package))
+    src = tmp_path / "Lumière 15°.ies"
+    src.write_bytes(spot)
+    writer.AddFile(str(src), "profils/Lumière 15°.ies")
+    writer.AddFile(str(PROFILES / "office_panel.ldt"), "profils/office.ldt")
+    writer.Save()
+    with zipfile.ZipFile(package) as z:
+        assert "profils/Lumière 15°.ies" not in z.namelist()   # read as cp437
+    inner = f"{package}[profils/Lumière 15°.ies]"
+    assert read_asset(inner) == spot
+    assert mark_utf8_names(str(package)) == 1   # the ASCII name needs no flag
+    assert mark_utf8_names(str(package)) == 0   # and nothing is marked twice
+    with zipfile.ZipFile(package) as z:
+        assert z.testzip() is None and "profils/Lumière 15°.ies" in z.namelist()
+        assert z.read("profils/Lumière 15°.ies") == spot
+    assert read_asset(inner) == spot
+    zf = Sdf.ZipFile.Open(str(package))   # USD's own reader: the same files
+    assert sorted(zf.GetFileNames()) == ["profils/Lumière 15°.ies", "profils/office.ldt"]
+    assert bytes(zf.GetFile("profils/Lumière 15°.ies")) == spot
