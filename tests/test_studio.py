@@ -548,3 +548,40 @@ def test_a_profile_with_an_accented_name_is_read_from_a_usdz_usd_wrote(tmp_path:
     zf = Sdf.ZipFile.Open(str(package))   # USD's own reader: the same files
     assert sorted(zf.GetFileNames()) == ["profils/Lumière 15°.ies", "profils/office.ldt"]
     assert bytes(zf.GetFile("profils/Lumière 15°.ies")) == spot
+
+
+@pytest.mark.parametrize("authored,hint", [
+    (r".\profiles\gallery_spot_15.ies", "author './profiles/gallery_spot_15.ies'"),
+    (r"profiles\gallery_spot_15.ies", "author 'profiles/gallery_spot_15.ies'"),
+    (r"C:\studio\lib\spot.ies", "a Windows drive path"),
+    ("D:/studio/lib/spot.ies", "a Windows drive path")])
+def test_a_path_written_on_windows_is_said_to_be_one(tmp_path: Path, authored: str,
+                                                     hint: str) -> None:
+    """A stage from a Windows workstation, read on a Linux farm: a profile path with
+    backslashes or a drive letter does not resolve (USD takes a backslash for part of the
+    name), and the processor, the validator and the adopter say why and what to author."""
+    from usdies.usd.adopt import adopt_stage
+
+    src = stage_file(tmp_path / "shot.usda", {"L": {"photometric:file": (
+        vt.Asset, Sdf.AssetPath(authored))}})
+    (lr,) = process_stage(str(src), str(tmp_path / "out")).lights
+    assert lr.status == "error" and "does not resolve" in lr.message and hint in lr.message
+    (found,) = [e for e in validate_stage(Usd.Stage.Open(str(src)), builtin=False)
+                if e.GetIdentifier().endswith("UnresolvedProfile")]
+    assert hint in found.GetMessage()
+    layer = Sdf.Layer.FindOrOpen(str(src))   # the same path as a DCC's IES file
+    spec = layer.GetPrimAtPath("/World/L")
+    spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["ShapingAPI"]))
+    del spec.properties["photometric:file"]
+    Sdf.AttributeSpec(spec, "inputs:shaping:ies:file", vt.Asset).default = \
+        Sdf.AssetPath(authored)
+    layer.Save()
+    (entry,) = adopt_stage(str(src), str(tmp_path / "adopted")).lights
+    assert "does not resolve" in entry.message and hint in entry.message
+
+
+def test_no_hint_for_a_path_that_is_only_missing() -> None:
+    from usdies.usd.assets import unresolved_hint
+
+    assert unresolved_hint("./profiles/missing.ies") == ""
+    assert unresolved_hint("/studio/lib/a:b.ies") == ""

@@ -35,7 +35,7 @@ from ..errors import UsdiesError
 from ..formats import write_ies
 from ..photometry import luminous_flux
 from . import schema
-from .assets import allowed_roots, parse_profile, read_asset, relative_asset
+from .assets import allowed_roots, parse_profile, read_asset, relative_asset, unresolved_hint
 from .author import export_if_changed, root_layer
 from .interop import TARGETS, luminance, renderer_profile
 from .layers import open_stage
@@ -166,7 +166,8 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
             entry.message = f"a {light_type} has no single intensity factor to carry over"
             continue
         if not asset.resolvedPath:
-            entry.message = f"the IES file {asset.path} does not resolve"
+            entry.message = f"the IES file {asset.path} does not resolve" \
+                f"{unresolved_hint(asset.path)}"
             continue
         try:
             profile = parse_profile(read_asset(asset.resolvedPath, roots), asset.resolvedPath)

@@ -18,9 +18,25 @@ from ..profile import PhotometricProfile
 
 __all__ = ["CONFIG_FILE", "CONFIG_VARIABLE", "HOW_TO_ALLOW", "ROOTS_VARIABLE", "allowed_roots",
            "configured_roots", "parse_profile", "profile_format", "read_asset", "relative_asset",
-           "split_package"]
+           "split_package", "unresolved_hint"]
 
 _PACKAGE_RE = re.compile(r"^(?P<outer>.+?)\[(?P<inner>.+)\]$")
+
+
+_DRIVE = re.compile(r"^[A-Za-z]:[\\/]")
+
+
+def unresolved_hint(authored: str) -> str:
+    """What to add to "<path> does not resolve" when the authored path looks written on
+    Windows (a stage from a Windows workstation read on a Linux farm): "" otherwise. USD takes
+    a backslash for part of a file name outside Windows, and a drive letter for nothing."""
+    if os.sep == "\\" or not ("\\" in authored or _DRIVE.match(authored)):
+        return ""
+    if _DRIVE.match(authored):
+        return ("; it is a Windows drive path, no folder here: name the file relative to "
+                "the layer, or by a path of this system")
+    return (f"; it holds backslashes, which USD takes for part of the name outside Windows: "
+            f"author {authored.replace(chr(92), '/')!r}")
 
 
 def split_package(path: str) -> tuple[str, str | None]:

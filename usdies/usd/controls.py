@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 from .._version import __version__
 from ..errors import UsdiesError
 from . import schema as F
+from .assets import unresolved_hint
 
 __all__ = ["CONTROL_ATTRIBUTES", "NO_PROFILE_TYPES", "SHAPING_NEUTRAL", "LightError",
            "LightSettings", "check_controls", "color_space_of", "control_times", "inputs_hash",
@@ -363,7 +364,8 @@ def check_controls(s: LightSettings) -> None:
     if s.file is None:
         raise LightError(f"{F.FILE} is not authored", names_file=False)
     if s.resolved is None:
-        raise LightError("the profile does not resolve (no such asset)", s.file)
+        raise LightError("the profile does not resolve (no such asset)"
+                         f"{unresolved_hint(s.file)}", s.file)
     if s.mode not in F.MODES:
         raise LightError(f"{F.MODE} must be one of {', '.join(F.MODES)}, not {s.mode!r}",
                          s.file)

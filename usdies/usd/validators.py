@@ -17,7 +17,7 @@ from pxr import UsdLux, UsdValidation
 
 from ..errors import UsdiesError
 from . import schema as F
-from .assets import parse_profile, read_asset
+from .assets import parse_profile, read_asset, unresolved_hint
 from .controls import (
     NO_PROFILE_TYPES,
     SHAPING_NEUTRAL,
@@ -181,7 +181,8 @@ def _profile_resolves(light: _Light, baked_package: bool) -> list[_Found]:
                            f"{F.FILE} is not authored{when}", F.FILE)]
         if s.resolved is None:
             return [_Found("ProfileResolves", "UnresolvedProfile",
-                           f"profile {s.file} does not resolve{when}", F.FILE)]
+                           f"profile {s.file} does not resolve{when}"
+                           f"{unresolved_hint(s.file)}", F.FILE)]
     return []
 
 
