@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from usdies.cli import main
-from usdies.farm import job_template, read_stage_list, run_shard
+from usdies.farm import job_template, read_stage_list, read_stage_list_file, run_shard
 from usdies.usd.process import process, shard_of
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -81,6 +81,11 @@ def test_the_stage_list_reads_relative_to_its_folder(tmp_path: Path) -> None:
     assert read_stage_list("# c\n\n a.usda \n/abs/b.usda\nsub/c.usd\n", "/lists") == \
         ["/lists/a.usda", "/abs/b.usda", "/lists/sub/c.usd"]
     assert read_stage_list("a.usda\n") == ["a.usda"]
+    # a list saved on Windows: a byte-order mark, CRLF line ends
+    assert read_stage_list("\ufeffa.usda\r\n# c\r\nb.usda\r\n", "/lists") == \
+        ["/lists/a.usda", "/lists/b.usda"]
+    (tmp_path / "bom.txt").write_bytes(b"\xef\xbb\xbfshots/a.usda\r\n")
+    assert read_stage_list_file(str(tmp_path / "bom.txt")) == [str(tmp_path / "shots/a.usda")]
     listing, stages = studio_list(tmp_path)
     status, _out, err = run("process", "--files-from", str(listing), "-o",
                             str(tmp_path / "out"), "-q", "--report", str(tmp_path / "r.json"))

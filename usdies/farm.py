@@ -105,11 +105,13 @@ def job_template(*, shards: int = 8, target: str | None = None,
 
 
 def read_stage_list(text: str, folder: str | None = None) -> list[str]:
-    """The stages of a stage list: one path a line, blank lines and lines starting with ``#``
-    skipped, relative paths relative to `folder` (the list file's folder; None: as they
-    are, relative to the current directory)."""
+    """The stages of a stage list: one path a line (any line ends, a UTF-8 byte-order mark
+    first or not), blank lines and lines starting with ``#`` skipped, relative paths
+    relative to `folder` (the list file's folder; None: as they are, relative to the current
+    directory)."""
     stages = []
-    for line in text.splitlines():
+    # a byte-order mark first (Notepad writes one) is no part of the first path
+    for line in text.removeprefix("\ufeff").splitlines():
         path = line.strip()
         if not path or path.startswith("#"):
             continue
