@@ -226,6 +226,8 @@ def test_the_config_file_allows_roots_relative_to_itself(tmp_path: Path, library
     src = library_stage(tmp_path, "./links/spot.ies")
     os.symlink(library, src.parent / "links")
     assert process_stage(str(src), str(tmp_path / "out")).ok
+    config.write_bytes(b'\xef\xbb\xbf[roots]\r\nallow = ["lib"]\r\n')   # saved on Windows
+    assert process_stage(str(src), str(tmp_path / "out")).ok
     config.write_text('[roots]\nallow = "lib"\n')       # not a list: a clear error
     r = process_stage(str(src), str(tmp_path / "out2"))
     assert r.error and "roots.allow must be a list" in r.error and str(config) in r.error

@@ -231,9 +231,9 @@ def configured_roots() -> tuple[str, ...]:
             raise UsdiesError(f"{path}: reading the configuration needs Python 3.11 "
                               "(tomllib)") from None
         try:
-            with open(path, "rb") as f:
-                doc = tomllib.load(f)
-        except (OSError, tomllib.TOMLDecodeError) as exc:
+            with open(path, encoding="utf-8-sig") as f:   # (a byte-order mark: Notepad's)
+                doc = tomllib.loads(f.read())
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise UsdiesError(f"{path}: cannot be read as TOML: {exc}") from None
         allow = doc.get("roots", {}).get("allow", [])
         if not (isinstance(allow, list) and all(isinstance(a, str) for a in allow)):
