@@ -158,6 +158,25 @@ def test_tilt_file_resolved_beside_the_file_and_never_outside(tmp_path: Path) ->
     assert usdies.read_profile(k).tilt is None
 
 
+@pytest.mark.parametrize("name", [r"C:\lamps\LAMP.TLT", "/opt/lamps/lamp.tlt", r"tilt\lamp.tlt",
+                                  "../lamp.tlt"])
+def test_a_tilt_file_named_with_a_folder_is_read_beside_the_profile(tmp_path: Path,
+                                                                     name: str) -> None:
+    """TILT=<file> as the machine that wrote the profile had it (a Windows path, another
+    system's folder): the tilt file travels beside the profile, so its last part is looked
+    up there, with a warning; never anywhere else."""
+    (tmp_path / "lamp.tlt").write_text("2\n3\n0 45 90\n1 0.9 0.8\n")
+    f = tmp_path / "a.ies"
+    f.write_text(ies_text(tilt=f"TILT={name}"))
+    p = usdies.read_profile(f)
+    assert p.tilt is not None and p.tilt.source == name
+    np.testing.assert_array_equal(p.tilt.factors, [1, 0.9, 0.8])
+    (d,) = [d for d in p.diagnostics if d.code == "tilt-file-folder"]
+    assert d.severity is Severity.WARNING and "read lamp.tlt beside" in d.message
+    with pytest.raises(ParseError, match="strict"):
+        usdies.read_profile(f, strict=True)
+
+
 @pytest.mark.parametrize("horizontal,symmetry", [
     ((0,), Symmetry.ROTATIONAL),
     ((0, 45, 90), Symmetry.QUADRANT),

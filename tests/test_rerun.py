@@ -257,8 +257,9 @@ def renderer_file(out: Path, prim: str = "/World/L0") -> Path:
     return Path(asset.resolvedPath)
 
 
+@pytest.mark.parametrize("written", ["lamp.tlt", "LAMP.TLT", r"C:\lamps\lamp.tlt"])
 def test_an_edited_tilt_file_alone_changes_the_intensity_and_the_renderer_file(
-        tmp_path: Path) -> None:
+        tmp_path: Path, written: str) -> None:
     """A profile's TILT=<file> data is read from beside it: editing only that file (the
     profile's bytes, which name its textures and renderer files in the store, unchanged)
     must process the stage again and author what the new factors give, with a renderer file
@@ -266,7 +267,9 @@ def test_an_edited_tilt_file_alone_changes_the_intensity_and_the_renderer_file(
     src = shot(tmp_path, lights=2)
     prof = src.parent / "profiles" / "spot.ies"
     text = prof.read_text()
-    prof.write_text(text.replace("TILT=NONE", "TILT=lamp.tlt"))
+    # (as written: found case-insensitively or by its last part, and watched as the file
+    # read; the name joined as written watched no file, and every run counted as changed)
+    prof.write_text(text.replace("TILT=NONE", f"TILT={written}"))
     tilt = src.parent / "profiles" / "lamp.tlt"
     tilt.write_text("1\n3\n0 45 90\n1.0 0.8 0.5\n")
     layer = Sdf.Layer.FindOrOpen(str(src))

@@ -608,12 +608,17 @@ class _Reader:
                      line=tilt_line)
             return None
         folder = os.path.dirname(os.path.abspath(self.src.path))
-        path = resolve_beside(folder, name)
+        path, by_last_part = tilt_file(folder, name)
         if path is None:
             rep.note("tilt-file-unresolved", Severity.WARNING,
                      f"TILT={name}: no such file in {folder} (tilt files are looked up beside "
                      "the photometric file only); tilt ignored", line=tilt_line)
             return None
+        if by_last_part:
+            rep.note("tilt-file-folder", Severity.WARNING,
+                     f"TILT={name} names a folder (of the machine that wrote the file): read "
+                     f"{os.path.basename(path)} beside the photometric file, where tilt files "
+                     "are looked up", line=tilt_line)
         raw = read_beside(path, folder)   # opened once, checked where it really is
         if raw is None:
             rep.note("tilt-file-unresolved", Severity.WARNING,
@@ -632,6 +637,23 @@ class _Reader:
             rep.diagnostics.append(Diagnostic(d.code, d.severity, tilt_line, None,
                                               f"tilt file {name}{where}: {d.message}"))
         return tilt
+
+
+def tilt_file(folder: str, name: str) -> tuple[str | None, bool]:
+    """The tilt file a profile in `folder` names by ``TILT=<name>``, looked up in that folder
+    only (:func:`resolve_beside`): (its real path, or None; True when only the name's last
+    part was found there). A name with a folder part (``C:\\lamps\\a.tlt``, as the
+    machine that wrote the profile had it) is looked up by its last part: the tilt file
+    travels beside the profile."""
+    path = resolve_beside(folder, name)
+    if path is not None:
+        return path, False
+    last = re.split(r"[\\/]", name)[-1]
+    if last != name and last not in ("", ".", ".."):
+        path = resolve_beside(folder, last)
+        if path is not None:
+            return path, True
+    return None, False
 
 
 def resolve_beside(folder: str, name: str) -> str | None:

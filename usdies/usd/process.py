@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple
 
 from ..errors import UsdiesError
+from ..formats.ies import tilt_file
 from . import schema
 from .assets import allowed_roots
 from .author import export_if_changed, override_layer, root_layer, wrapper_layer
@@ -413,7 +414,12 @@ def _save_record(report: StageReport, settings: dict[str, Any], outdir: str, roo
         except UsdiesError:
             continue
         if tilt is not None and tilt.source != "include":
-            profiles.add(os.path.realpath(os.path.join(os.path.dirname(on_disk), tilt.source)))
+            # the file the reader read: found case-insensitively, or by the last part of a
+            # name with a folder part (joining the name as written watched a file that is
+            # not there, and every run then counted as changed)
+            read = tilt_file(os.path.dirname(on_disk), tilt.source)[0]
+            if read is not None:
+                profiles.add(read)
     outputs = {root_out, photo_out, *wrappers}
     for r in computed.values():
         if isinstance(r, LightResult):
