@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 import usdies
+from usdies.formats import _common
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT = ROOT.parent / "shared" / "photometry"
@@ -200,6 +201,9 @@ def summarise(cases: list[Case], peer: bool) -> dict[str, object]:
         "floor_split_us": round(split, 2),
         "floor_fromstring_us": round(fromstring, 2),
         "ratio_vs_floor": round(ours / floor, 3),
+        # what reading costs beyond converting the numbers once with numpy: the per-file
+        # work (header, checks, the model) plus or minus the converter's gain on the numbers
+        "beyond_floor_us": round(ours - floor, 2),
         "ratio_vs_fromstring": round(ours / fromstring, 3),
         "usdies_mixed_us": round(ours_mixed, 2),
         "floor_mixed_us": round(floor_mixed, 2),
@@ -219,7 +223,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--passes", type=int, default=25)
     ap.add_argument("--corpus", type=Path, default=DEFAULT)
+    ap.add_argument("--converter", choices=("auto", "numpy"), default="auto",
+                    help="numpy: convert numbers with numpy alone, as where fastnumbers is not "
+                         "installed (auto: fastnumbers where it is)")
     args = ap.parse_args(argv)
+    if args.converter == "numpy":
+        _common._try_array = None
     paths = sorted(p for p in args.corpus.glob("*/*/*") if p.is_file()
                    and p.name != "MANIFEST.tsv")
     if not paths:
@@ -273,6 +282,7 @@ def main(argv: list[str] | None = None) -> int:
         "bytes": nbytes,
         "passes": args.passes,
         "peer": PEER if peer is not None else None,
+        "converter": _common.converter(),
         "usdies_ms_per_pass": round(total * 1e3, 3),
         "tokenize_ms_per_pass": round(sum(c.median("floor_split") for c in cases) * 1e3, 3),
         "usdies_us_per_file": overall["usdies_us"],
@@ -292,7 +302,8 @@ def main(argv: list[str] | None = None) -> int:
         "by_format": by_format,
     }
     print(f"{len(cases)} files ({nbytes / 1e6:.2f} MB), {failed} broken skipped, {args.passes} "
-          f"passes; peer: {PEER if peer is not None else 'not installed'}")
+          f"passes; peer: {PEER if peer is not None else 'not installed'}; converter: "
+          f"{_common.converter()}")
     print(f"{'class':<20}{'files':>6}{'usdies':>10}{'floor':>10}{'ratio':>7}{'mixed':>7}"
           f"{'path':>10}{'peer':>10}{'ratio':>7}   (microseconds per file)")
     for name, row in [*classes.items(), *by_format.items(), ("overall", overall)]:

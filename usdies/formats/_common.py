@@ -591,10 +591,51 @@ def decode_line(raw: bytes) -> str:
         return raw.decode("latin-1")
 
 
+_try_array: Callable[..., FloatArray] | None
+try:  # the converter of numbers, where it is installed (a dependency; numpy alone reads too)
+    from fastnumbers import try_array as _try_array
+except ImportError:  # pragma: no cover - numpy alone (a DCC's Python without it)
+    _try_array = None
+
+
+def _no_nan(token: object) -> float:
+    """fastnumbers' handler of a NaN token: none is converted there (see :func:`convert`)."""
+    raise ValueError("NaN: converted by numpy")
+
+
+def convert(tokens: Sequence[bytes]) -> FloatArray:
+    """Byte tokens as float64, exactly as ``np.array(tokens, dtype=np.float64)`` converts them
+    (each as ``float()`` reads it, correctly rounded), and raising ValueError where it does.
+
+    By fastnumbers' ``try_array`` where it is installed: the numbers of a file converted in C
+    with fast_float, 1.7 to 2 times as fast as numpy's conversion of the same tokens (the
+    bench in benchmarks/parse.py), which reads every number by a Python float first. What
+    fastnumbers does not read (anything that is no plain number: ``1_0``, which float()
+    reads, and every token numpy refuses) and every NaN (``nan(1)`` it reads, numpy refuses)
+    go to numpy instead, so that a value, a refusal and the error that names the token are
+    numpy's whichever converter ran. tests/test_convert.py holds the two to that."""
+    if _try_array is not None:
+        try:
+            out: FloatArray = _try_array(tokens, nan=_no_nan)
+            return out
+        except (ValueError, OverflowError, TypeError):
+            pass
+    return np.array(tokens, dtype=np.float64)
+
+
+def converter() -> str:
+    """Which converter :func:`convert` uses: ``"fastnumbers <version>"`` or ``"numpy"``."""
+    if _try_array is None:
+        return "numpy"
+    from importlib.metadata import version
+
+    return f"fastnumbers {version('fastnumbers')}"
+
+
 def to_floats(tokens: Sequence[bytes]) -> FloatArray | None:
-    """Convert byte tokens to float64 in one numpy call; None if any token is not a number."""
+    """Convert byte tokens to float64 (:func:`convert`); None if any token is not a number."""
     try:
-        return np.array(tokens, dtype=np.float64)
+        return convert(tokens)
     except ValueError:
         return None
 
@@ -741,7 +782,10 @@ class Tokens:
         ends at a separator: no token is cut in two)."""
         data, pos = self.data, self._pos
         end = len(data)
-        hi = pos + (_FIRST_BLOCK if pos == self.start else _TOKEN_BLOCK)
+        # split for fastnumbers, a block holds 64 KiB: its tokens (some 40 bytes each) stay
+        # near 1 MB; np.fromstring reads 256 KiB at a time without making any
+        hi = pos + (_FIRST_BLOCK if pos == self.start or _try_array is not None
+                    else _TOKEN_BLOCK)
         if hi < end:
             m = _separator_re(self.separators).search(data, hi)
             hi = end if m is None else m.start()
@@ -771,8 +815,12 @@ class Tokens:
         does (what it reads beyond that, "nan(...)", is not finite), and it succeeds only
         when every run of blanks separates two numbers that it read whole: then it made one
         number of each token. A block of blanks alone it would read as [-1.0]: such a block
-        is no numbers, consumed."""
-        if self._k < len(self._buf) or self._pos >= len(self.data):
+        is no numbers, consumed.
+
+        Never with fastnumbers (see :func:`convert`): splitting a block and converting its
+        tokens so is a third faster than np.fromstring (1.2 MB of IES numbers: 77 against 110
+        ms, side by side), with the same 256 KiB of tokens at a time."""
+        if _try_array is not None or self._k < len(self._buf) or self._pos >= len(self.data):
             return None
         chunk, hi = self._block()
         if not chunk or chunk.isspace():
@@ -823,7 +871,7 @@ class Tokens:
         if len(buf) - k >= n:  # the common case: all of them in the block split already
             chunk = buf[k:k + n] if k or n < len(buf) else buf
             try:
-                out: FloatArray = np.array(chunk, dtype=np.float64)
+                out: FloatArray = convert(chunk)
             except ValueError:
                 self._not_a_number(chunk, 0, n)
             self._k = k + n
@@ -847,7 +895,7 @@ class Tokens:
             m = min(n - done, len(buf) - k)
             chunk = buf[k:k + m] if k or m < len(buf) else buf
             try:
-                out[done:done + m] = np.array(chunk, dtype=np.float64)
+                out[done:done + m] = convert(chunk)
             except ValueError:
                 self._not_a_number(chunk, done, n)
             self._k = k + m
