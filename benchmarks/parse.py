@@ -29,9 +29,13 @@ Per file the median of the passes counts; a class's time per file is the sum of 
 medians over their number. Size classes: under 10 KB, 10 to 100 KB, over 100 KB (KB = 1,024
 bytes).
 
+usdies converts the numbers with fastnumbers where it is installed (``converter`` in the JSON
+line); ``--converter numpy`` makes it convert them with numpy alone, as where fastnumbers is
+missing, so that both are measured against the same floor.
+
 The last line of output is one JSON object with the figures.
 
-    .venv/bin/python benchmarks/parse.py [--passes N] [--corpus DIR]
+    .venv/bin/python benchmarks/parse.py [--passes N] [--corpus DIR] [--converter numpy]
 """
 
 from __future__ import annotations

@@ -746,9 +746,11 @@ class Tokens:
     ``nth_token(data, start, k, separators)``.
 
     Data of up to 256 KiB (nearly every real file) is split into tokens at once, and numbers
-    are converted from them: below some 50,000 values, splitting and converting the tokens in
-    one numpy call is the fastest there is. Larger data go by blocks of 256 KiB (the first of
-    64 KiB, split: the few tokens taken one by one are there): a block that holds
+    are converted from them (:func:`convert`: fastnumbers, else numpy; below some 50,000
+    values splitting and converting the tokens in one numpy call is the fastest numpy does).
+    Larger data go by blocks: with fastnumbers, blocks of 64 KiB split and converted; with
+    numpy alone, blocks of 256 KiB (the first of 64 KiB, split: the few tokens taken one by
+    one are there), of which a block that holds
     nothing but finite numbers, all of them wanted, is converted straight from its bytes by
     ``np.fromstring`` (15 % faster, and no token objects, some 50 bytes each, are made at
     all); any other block (a bad token, NaN, the end of the numbers wanted, trailing data) is
