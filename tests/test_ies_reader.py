@@ -581,3 +581,35 @@ def test_subnormal_products_of_decimals_written_out_are_still_found(multiplier: 
     else:
         assert p.candela[0, 0] == 1e-300 * scale > 2.2250738585072014e-308
         assert "subnormal-candela" not in {d.code for d in p.diagnostics}
+
+
+@pytest.mark.parametrize("eol", ["\n", "\r\n"])
+def test_inline_tilt_puts_a_tilt_files_records_in_the_profile(tmp_path: Path, eol: str) -> None:
+    from usdies.formats.ies import inline_tilt
+
+    prof = tmp_path / "a.ies"
+    prof.write_bytes(ies_text(tilt="TILT=Lamp.TLT", eol=eol).encode())
+    assert inline_tilt(str(prof)) is None                       # no such file beside it
+    (tmp_path / "lamp.tlt").write_bytes(b"2\n4\n0 30 60 90\n1 0.95 0.9 -0.1\n")
+    new = inline_tilt(str(prof))
+    assert new is not None
+    rest = prof.read_bytes().split(b"TILT=Lamp.TLT")
+    # every other byte kept, the line ends the file's own
+    assert new.startswith(rest[0]) and new.endswith(rest[1])
+    e = eol.encode()
+    assert e.join([b"[_TILTFILE] Lamp.TLT", b"TILT=INCLUDE", b"2", b"4", b"0 30 60 90",
+                   b"1 0.95 0.9 0"]) + e in new
+    got, want = usdies.read_profile(new, format="ies"), usdies.read_profile(prof)
+    assert got.tilt is not None and want.tilt is not None
+    assert (got.tilt.source, want.tilt.source) == ("include", "Lamp.TLT")
+    assert got.tilt.geometry == want.tilt.geometry == 2
+    assert got.tilt.angles.tolist() == want.tilt.angles.tolist()
+    assert got.tilt.factors.tolist() == want.tilt.factors.tolist() == [1, 0.95, 0.9, 0]
+    assert got.candela.tobytes() == want.candela.tobytes()
+    assert got.keyword("_TILTFILE") == "Lamp.TLT"
+    for tilt in ("TILT=NONE", "TILT=INCLUDE"):   # nothing to inline
+        prof.write_bytes(ies_text(tilt=tilt, tilt_records=(1, 2, 0, 90, 1, 0.5)
+                                  if tilt == "TILT=INCLUDE" else ()).encode())
+        assert inline_tilt(str(prof)) is None
+    prof.write_bytes(b"not a profile")
+    assert inline_tilt(str(prof)) is None

@@ -293,3 +293,94 @@ def test_an_edited_tilt_file_alone_changes_the_intensity_and_the_renderer_file(
     assert m0.intensity == pytest.approx(0.5 * l0.intensity, rel=1e-6)
     assert renderer_file(out).read_bytes() != old_ies
     assert process_stage(str(src), str(out)).unchanged
+
+
+def test_a_package_with_profiles_carries_a_tilt_file_inlined(tmp_path: Path) -> None:
+    """UsdUtils packages only the files asset paths name: a profile's TILT=<file> was left
+    behind, and the package, re-processed, lit without the tilt (read from inside a package,
+    a profile has no folder to look the file up in). The packaged copy carries the tilt data
+    inlined (TILT=INCLUDE, the name kept as a [_TILTFILE] keyword); the stage's own profile
+    is untouched."""
+    import zipfile
+
+    import usdies
+    from usdies.cli import main
+
+    src = shot(tmp_path, lights=2)
+    prof = src.parent / "profiles" / "spot.ies"
+    original = prof.read_text().replace("TILT=NONE\n", "TILT=lamp.tlt\r\n")
+    prof.write_bytes(original.replace("\n", "\r\n").replace("\r\r\n", "\r\n").encode())
+    (src.parent / "profiles" / "lamp.tlt").write_text("1\n3\n0 45 90\n1.0 0.8 0.5\n")
+    before = prof.read_bytes()
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    Sdf.AttributeSpec(layer.GetPrimAtPath("/World/L0"), S.TILT, Sdf.ValueTypeNames.Float
+                      ).default = 45.0
+    layer.Save()
+    first = process_stage(str(src), str(tmp_path / "out"))
+    assert first.ok
+    pkg = tmp_path / "dist" / "shot.usdz"
+    assert main(["package", str(tmp_path / "out" / src.name), "-o", str(pkg),
+                 "--with-profiles"]) == 0
+    with zipfile.ZipFile(pkg) as z:
+        (name,) = [n for n in z.namelist() if n.endswith("/spot.ies")]
+        data = z.read(name)
+    assert b"[_TILTFILE] lamp.tlt\r\nTILT=INCLUDE\r\n1\r\n3\r\n0 45 90\r\n1 0.8 0.5\r\n" in data
+    packaged = usdies.read_profile(data, format="ies")
+    reference = usdies.read_profile(prof)
+    assert packaged.tilt is not None and packaged.tilt.source == "include"
+    assert reference.tilt is not None and reference.tilt.source == "lamp.tlt"
+    assert packaged.tilt.geometry == reference.tilt.geometry
+    assert packaged.tilt.angles.tolist() == reference.tilt.angles.tolist() == [0, 45, 90]
+    assert packaged.tilt.factors.tolist() == reference.tilt.factors.tolist() == [1, 0.8, 0.5]
+    for field in ("vertical_angles", "horizontal_angles", "candela"):
+        assert getattr(packaged, field).tobytes() == getattr(reference, field).tobytes()
+    assert packaged.keyword("_TILTFILE") == "lamp.tlt" and packaged.diagnostics == ()
+    assert prof.read_bytes() == before
+    again = process_stage(str(pkg), str(tmp_path / "again"))
+    assert again.ok
+    got = {lr.path: lr for lr in again.lights}
+    for lr in first.lights:
+        assert got[lr.path].intensity == pytest.approx(lr.intensity, rel=1e-9)
+        assert not [w for w in got[lr.path].warnings if "TILT" in w]
+    (l0,) = [lr for lr in first.lights if lr.path == "/World/L0"]
+    (l1,) = [lr for lr in first.lights if lr.path == "/World/L1"]
+    # L0 tilted 45 degrees: factor 0.8; L1 upright: 1 (multipliers 1 and 2, see shot)
+    assert l0.intensity is not None and l1.intensity is not None
+    assert l0.intensity == pytest.approx(0.8 * l1.intensity / 2, rel=1e-9)
+
+
+@pytest.mark.parametrize("with_profiles", [False, True])
+def test_a_package_of_a_layered_stage_holds_every_layer(tmp_path: Path,
+                                                         with_profiles: bool) -> None:
+    """The processed root sublayers the shot, which sublayers the set, which references the
+    rig: the baked package (localised, then zipped) held the root and the shot alone, no
+    prim at all, because the localised folder was packaged again by CreateNewUsdzPackage,
+    which could not resolve the shot's package-root paths from its subfolder."""
+    from usdies.cli import main
+    from usdies.usd.validators import validate_stage
+
+    src = shot(tmp_path, lights=2)
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    layer.pseudoRoot.SetInfo("upAxis", "Y")
+    layer.pseudoRoot.SetInfo("metersPerUnit", 0.01)
+    layer.Save()
+    first = process_stage(str(src), str(tmp_path / "out"))
+    assert first.ok
+    pkg = tmp_path / "dist" / "shot.usdz"
+    assert main(["package", str(tmp_path / "out" / src.name), "-o", str(pkg),
+                 *(["--with-profiles"] if with_profiles else [])]) == 0
+    stage = Usd.Stage.Open(str(pkg))
+    prims = {str(p.GetPath()) for p in stage.Traverse()}
+    assert {"/World/Prop", "/World/L0", "/World/L1"} <= prims
+    processed = Usd.Stage.Open(str(tmp_path / "out" / src.name))
+    for path in ("/World/Prop", "/World/L0", "/World/L1"):
+        got, want = (s.GetPrimAtPath(path) for s in (stage, processed))
+        assert got.GetTypeName() == want.GetTypeName() == ("DiskLight" if path == "/World/Prop"
+                                                          else "SphereLight")
+        value = got.GetAttribute(S.BAKED["intensity"]).Get()
+        assert value is not None and value == pytest.approx(
+            want.GetAttribute(S.BAKED["intensity"]).Get())
+        texture = got.GetAttribute(S.BAKED["texture"]).Get()
+        assert texture is not None and ".usdz[" in texture.resolvedPath
+    if not with_profiles:
+        assert validate_stage(stage, builtin=True) == []

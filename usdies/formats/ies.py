@@ -21,7 +21,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from ..errors import WriteError
+from ..errors import UsdiesError, WriteError
 from ..profile import (
     Diagnostic,
     FloatArray,
@@ -67,7 +67,7 @@ from ._common import (
     token_at,
 )
 
-__all__ = ["read_ies", "sniff_ies", "write_ies"]
+__all__ = ["inline_tilt", "read_ies", "sniff_ies", "write_ies"]
 
 _VERSION_RE = re.compile(
     r"^\s*(?:IESNA|IES)\s*(?::\s*(?:LM-?63-?)?\s*(\d{2,4})?|(\d{2,4}))?", re.IGNORECASE)
@@ -637,6 +637,39 @@ class _Reader:
             rep.diagnostics.append(Diagnostic(d.code, d.severity, tilt_line, None,
                                               f"tilt file {name}{where}: {d.message}"))
         return tilt
+
+
+_TILT_LINE_RE = re.compile(rb"(?im)^[ \t]*TILT[ \t]*=[^\r\n]*")
+
+
+def inline_tilt(path: str) -> bytes | None:
+    """The bytes of the IES file `path` with its tilt file inlined, or None when it names
+    none (TILT=NONE or INCLUDE), the file is not found beside it, or it does not read.
+
+    The ``TILT=<file>`` line becomes a ``[_TILTFILE] <file>`` keyword line (LM-63's user
+    keywords start with an underscore: the name stays on record) and ``TILT=INCLUDE`` with
+    the tilt file's records (geometry, count, angles, factors as read, each in its shortest
+    exact text), in the file's line ends; every other byte stays. The copy reads to the same
+    tilt data (``Tilt.source`` is then "include") and the same candela: what a package
+    carries, since it holds no file that no asset path names and a profile read from inside
+    one has no folder to look a tilt file up in."""
+    try:
+        profile = read_ies(path)
+    except UsdiesError:
+        return None
+    tilt, data = profile.tilt, profile.content
+    if tilt is None or tilt.source == "include":
+        return None
+    m = _TILT_LINE_RE.search(data)
+    if m is None:  # pragma: no cover - the reader found the line
+        return None
+    eol = b"\r\n" if data[m.end():m.end() + 2] == b"\r\n" else b"\n"
+    records = [str(tilt.geometry), str(tilt.angles.size),
+               " ".join(_fmt(a) for a in tilt.angles), " ".join(_fmt(f) for f in tilt.factors)]
+    head = m.group(0)[:len(m.group(0)) - len(m.group(0).lstrip())]   # its indentation, if any
+    lines = [b"[_TILTFILE] " + tilt.source.encode("utf-8"), head + b"TILT=INCLUDE",
+             *(r.encode("ascii") for r in records)]
+    return data[:m.start()] + eol.join(lines) + data[m.end():]
 
 
 def tilt_file(folder: str, name: str) -> tuple[str | None, bool]:

@@ -12,11 +12,18 @@ and usdies' validators then check the baked results without asking for the profi
 With ``profiles=True`` the package is what UsdUtils.CreateNewUsdzPackage makes of the stage:
 it also carries the profiles and the renderer-facing files, usdies can re-process it, and
 ``usdies validate`` reports USD's file-extension findings on them as the one documented
-exception.
+exception. An IES profile that names a tilt file (``TILT=<file>``, which no asset path names,
+so UsdUtils leaves it behind) goes in with the tilt data inlined
+(:func:`usdies.formats.ies.inline_tilt`).
+
+A localised folder is zipped as it is (Sdf.ZipFileWriter, root layer first): packaging it
+again with CreateNewUsdzPackage would localise it a second time, and a localised layer in a
+subfolder names its dependencies by package-root paths that resolve only inside a package.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import struct
 import tempfile
@@ -24,7 +31,8 @@ from typing import Any
 
 from .._atomic import publish, temporary_beside
 from ..errors import UsdiesError
-from ..formats import FORMATS
+from ..formats import FORMATS, format_for_path
+from ..formats.ies import inline_tilt
 from .assets import split_package
 from .schema import ensure_registered
 
@@ -44,8 +52,9 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     `profiles`, the layers are localised (UsdUtils.LocalizeAsset: every asset path followed
     and rewritten package-relative) into a temporary folder with the photometric profiles
     (IES, EULUMDAT) left out and their asset paths empty, the root layer is marked with
-    :data:`PACKAGE_KEY`, and the folder is zipped by UsdUtils.CreateNewUsdzPackage; with it the
-    stage is packaged whole by UsdUtils.CreateNewUsdzPackage.
+    :data:`PACKAGE_KEY`, and the folder is zipped as it is (:func:`_zip_folder`); with it the
+    stage is packaged whole by UsdUtils.CreateNewUsdzPackage, or, where a profile names a
+    tilt file, localised, the tilt data inlined in the profiles' copies, and zipped so.
 
     Raises:
         UsdiesError: `output` is not a .usdz path, a layer, clip or asset is not a regular
@@ -82,7 +91,8 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
         return info
 
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
-    if profiles:   # everything, as UsdUtils packages it
+    inlined = _inlined_tilts([split_package(str(a))[0] for a in assets]) if profiles else {}
+    if profiles and not inlined:   # everything, as UsdUtils packages it
         with temporary_beside(output, ".usdz") as tmp:
             if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(source), tmp):
                 raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
@@ -90,24 +100,83 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
             publish(tmp, output)
         del held
         return
+    # localised into a folder, changed there, and the folder zipped as it is (re-packaging
+    # it with CreateNewUsdzPackage localises it again, and that breaks: a localised layer in
+    # a subfolder names its dependencies by package-root paths, which only resolve inside a
+    # package; the rest of a layered stage was left out, the package held no prim)
     with tempfile.TemporaryDirectory(prefix="usdies-package-") as folder:
-        if not UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False, keep):
+        done = UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False) if profiles \
+            else UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False, keep)
+        if not done:
             raise UsdiesError(f"{stage_path}: cannot gather the stage's dependencies")
-        root_path = os.path.join(folder, os.path.basename(source))
-        root = Sdf.Layer.FindOrOpen(root_path)
-        if root is None:
-            raise UsdiesError(f"{stage_path}: the localised root layer is missing")
-        data = dict(root.customLayerData)
-        data[PACKAGE_KEY] = "baked"
-        root.customLayerData = data
-        if not root.Save():
-            raise UsdiesError(f"{stage_path}: cannot write the localised root layer")
+        root_name = os.path.basename(source)
+        if profiles:
+            _write_inlined(folder, inlined)
+        else:
+            root = Sdf.Layer.FindOrOpen(os.path.join(folder, root_name))
+            if root is None:
+                raise UsdiesError(f"{stage_path}: the localised root layer is missing")
+            data = dict(root.customLayerData)
+            data[PACKAGE_KEY] = "baked"
+            root.customLayerData = data
+            if not root.Save():
+                raise UsdiesError(f"{stage_path}: cannot write the localised root layer")
         with temporary_beside(output, ".usdz") as tmp:
-            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(root_path), tmp):
-                raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
+            _zip_folder(folder, root_name, tmp, f"{stage_path}: cannot package the stage into "
+                                                f"{output}")
             mark_utf8_names(tmp)
             publish(tmp, output)
     del held
+
+
+def _zip_folder(folder: str, root_name: str, usdz: str, failure: str) -> None:
+    """Write the files of `folder` into the new package `usdz` under their paths there, the
+    root layer `root_name` first (a usdz's first file is its root layer), the others in
+    sorted order (the same package from the same folder), by Sdf.ZipFileWriter (aligned as
+    usdz requires: what CreateNewUsdzPackage writes its localised files with)."""
+    from pxr import Sdf
+
+    names = sorted(os.path.relpath(os.path.join(top, f), folder).replace(os.sep, "/")
+                   for top, _dirs, files in os.walk(folder) for f in files)
+    writer = Sdf.ZipFileWriter.CreateNew(usdz)
+    for name in [root_name, *(n for n in names if n != root_name)]:
+        if not writer.AddFile(os.path.join(folder, name), name):
+            writer.Discard()
+            raise UsdiesError(f"{failure}: cannot add {name}")
+    if not writer.Save():
+        raise UsdiesError(failure)
+
+
+def _inlined_tilts(paths: list[str]) -> dict[str, bytes]:
+    """For each IES profile among `paths` (files on disk) that names a tilt file found beside
+    it (``TILT=<file>``): its SHA-256 -> its bytes with the tilt data inlined
+    (:func:`usdies.formats.ies.inline_tilt`). UsdUtils packages only what asset paths name, so
+    a tilt file would be left behind, and a profile read from inside a package has no folder
+    to look one up in: the re-processed package would light without the tilt."""
+    out: dict[str, bytes] = {}
+    for path in paths:
+        if format_for_path(path) != "ies" or not os.path.isfile(path):
+            continue
+        new = inline_tilt(path)
+        if new is not None:
+            with open(path, "rb") as fh:
+                out[hashlib.sha256(fh.read()).hexdigest()] = new
+    return out
+
+
+def _write_inlined(folder: str, inlined: dict[str, bytes]) -> None:
+    """Replace, in the localised `folder`, each profile copy whose SHA-256 is a key of
+    `inlined` with its inlined bytes (the copies are UsdUtils' own, never the stage's)."""
+    for top, _dirs, files in os.walk(folder):
+        for name in files:
+            if not name.lower().endswith(PROFILE_SUFFIXES):
+                continue
+            path = os.path.join(top, name)
+            with open(path, "rb") as fh:
+                new = inlined.get(hashlib.sha256(fh.read()).hexdigest())
+            if new is not None:
+                with open(path, "wb") as fh:
+                    fh.write(new)
 
 
 _EOCD = struct.Struct("<4s4H2LH")       # end of central directory record (22 bytes)
