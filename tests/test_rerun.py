@@ -384,3 +384,35 @@ def test_a_package_of_a_layered_stage_holds_every_layer(tmp_path: Path,
         assert texture is not None and ".usdz[" in texture.resolvedPath
     if not with_profiles:
         assert validate_stage(stage, builtin=True) == []
+
+
+def test_a_profile_named_without_dot_slash_reruns_unchanged_from_any_folder(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """@profiles/spot.ies@ (as Houdini writes it: a search path, found beside its layer): the
+    rerun resolved it again unanchored, from the working folder, and every run outside the
+    layer's folder counted as changed. A file of that name appearing beside any layer of the
+    stage still counts (conservatively: beside the layer that names it, Ar finds it first;
+    the record does not keep which layer that is)."""
+    src = shot(tmp_path, lights=2, file="profiles/spot.ies")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    out = tmp_path / "out"
+    first = process_stage(str(src), str(out))
+    assert first.ok and not first.unchanged
+    assert process_stage(str(src), str(out)).unchanged
+    (elsewhere / "profiles").mkdir()   # the working folder is not where Ar looks
+    shutil.copyfile(PROFILES / "gallery_flood_36.ies", elsewhere / "profiles" / "spot.ies")
+    assert process_stage(str(src), str(out)).unchanged
+    rig_folder = src.parent / "rig"    # a new layer in a folder of its own
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    layer.subLayerPaths.append("./rig/extra.usda")
+    rig_folder.mkdir()
+    Sdf.Layer.CreateNew(str(rig_folder / "extra.usda")).Save()
+    layer.Save()
+    again = process_stage(str(src), str(out))
+    assert again.ok and not again.unchanged
+    assert process_stage(str(src), str(out)).unchanged
+    (rig_folder / "profiles").mkdir()
+    shutil.copyfile(PROFILES / "gallery_flood_36.ies", rig_folder / "profiles" / "spot.ies")
+    assert not process_stage(str(src), str(out)).unchanged

@@ -127,13 +127,20 @@ def unchanged_report(outdir: str, root_out: str, settings: dict[str, Any]
 
         resolver = Ar.GetResolver()
         for authored, resolved in doc["search_assets"]:
-            if str(resolver.Resolve(authored)) != resolved:
+            # Ar looks beside the layer that names it first: a file of that name beside a
+            # layer is found now (the same file as before: unchanged; another: changed);
+            # only one found nowhere beside a layer comes from the search path, resolved
+            # again. (Resolving every one unanchored looked in the working folder instead of
+            # beside the layer: @profiles/spot.ies@, resolved beside its layer, was "changed"
+            # on every rerun from anywhere else.)
+            beside = [os.path.realpath(os.path.join(folder, authored))
+                      for folder in doc["layer_folders"]
+                      if os.path.exists(os.path.join(folder, authored))]
+            real = os.path.realpath(resolved)
+            if any(b != real for b in beside):
                 return None
-            for folder in doc["layer_folders"]:   # found beside a layer first, now?
-                beside = os.path.join(folder, authored)
-                if os.path.exists(beside) and os.path.realpath(beside) != \
-                        os.path.realpath(resolved):
-                    return None
+            if not beside and str(resolver.Resolve(authored)) != resolved:
+                return None
         for rel, size, sha in doc["outputs"]:
             path = os.path.join(outdir, rel)
             st = _stat(path)
