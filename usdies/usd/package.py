@@ -9,16 +9,20 @@ textures, and the profile asset paths (``photometric:file``, ``inputs:shaping:ie
 left empty in it; its root layer records ``usdies:package = "baked"`` in its customLayerData,
 and usdies' validators then check the baked results without asking for the profiles.
 
-With ``profiles=True`` the package is what UsdUtils.CreateNewUsdzPackage makes of the stage:
-it also carries the profiles and the renderer-facing files, usdies can re-process it, and
-``usdies validate`` reports USD's file-extension findings on them as the one documented
-exception. An IES profile that names a tilt file (``TILT=<file>``, which no asset path names,
-so UsdUtils leaves it behind) goes in with the tilt data inlined
-(:func:`usdies.formats.ies.inline_tilt`).
+With ``profiles=True`` the package also carries the profiles and the renderer-facing files,
+usdies can re-process it, and ``usdies validate`` reports USD's file-extension findings on
+them as the one documented exception. An IES profile that names a tilt file
+(``TILT=<file>``, which no asset path names, so UsdUtils leaves it behind) goes in with the
+tilt data inlined (:func:`usdies.formats.ies.inline_tilt`).
 
-A localised folder is zipped as it is (Sdf.ZipFileWriter, root layer first): packaging it
-again with CreateNewUsdzPackage would localise it a second time, and a localised layer in a
-subfolder names its dependencies by package-root paths that resolve only inside a package.
+Either way the stage is localised by UsdUtils.LocalizeAsset into a folder, what the
+localisation loses is mended there (:func:`_repair_localised`: sublayer offsets inside the
+input, layers and profiles reached by two asset paths), and the folder is zipped as it is
+(Sdf.ZipFileWriter, root layer first): packaging it again with CreateNewUsdzPackage would
+localise it a second time, and a localised layer in a subfolder names its dependencies by
+package-root paths that resolve only inside a package. The package is then held to the stage
+(:func:`_check_package`: the same prims, nothing named that it does not hold) before it is
+published.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import hashlib
 import os
 import struct
 import tempfile
+from collections.abc import Callable
 from typing import Any
 
 from .._atomic import publish, temporary_beside
@@ -52,13 +57,14 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     `profiles`, the layers are localised (UsdUtils.LocalizeAsset: every asset path followed
     and rewritten package-relative) into a temporary folder with the photometric profiles
     (IES, EULUMDAT) left out and their asset paths empty, the root layer is marked with
-    :data:`PACKAGE_KEY`, and the folder is zipped as it is (:func:`_zip_folder`); with it the
-    stage is packaged whole by UsdUtils.CreateNewUsdzPackage, or, where a profile names a
-    tilt file, localised, the tilt data inlined in the profiles' copies, and zipped so.
+    :data:`PACKAGE_KEY`, and the folder is zipped as it is (:func:`_zip_folder`); with it
+    everything is localised, profiles included (a tilt file's data inlined in the copy of a
+    profile that names one), and zipped so. Both are mended and checked first (see above).
 
     Raises:
         UsdiesError: `output` is not a .usdz path, a layer, clip or asset is not a regular
-            file (a FIFO, a device), or the stage cannot be localised or zipped.
+            file (a FIFO, a device), the stage cannot be localised or zipped, or the package
+            would not compose what the stage does (naming the prims it would lose).
     """
     from pxr import Sdf, UsdUtils
 
@@ -92,14 +98,6 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
 
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     inlined = _inlined_tilts([split_package(str(a))[0] for a in assets]) if profiles else {}
-    if profiles and not inlined:   # everything, as UsdUtils packages it
-        with temporary_beside(output, ".usdz") as tmp:
-            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(source), tmp):
-                raise UsdiesError(f"{stage_path}: cannot package the stage into {output}")
-            mark_utf8_names(tmp)
-            publish(tmp, output)
-        del held
-        return
     # localised into a folder, changed there, and the folder zipped as it is (re-packaging
     # it with CreateNewUsdzPackage localises it again, and that breaks: a localised layer in
     # a subfolder names its dependencies by package-root paths, which only resolve inside a
@@ -110,9 +108,11 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
         if not done:
             raise UsdiesError(f"{stage_path}: cannot gather the stage's dependencies")
         root_name = os.path.basename(source)
+        _repair_localised(source, folder, root_name)
         if profiles:
             _write_inlined(folder, inlined)
         else:
+            _empty_profile_paths(folder)
             root = Sdf.Layer.FindOrOpen(os.path.join(folder, root_name))
             if root is None:
                 raise UsdiesError(f"{stage_path}: the localised root layer is missing")
@@ -125,8 +125,281 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
             _zip_folder(folder, root_name, tmp, f"{stage_path}: cannot package the stage into "
                                                 f"{output}")
             mark_utf8_names(tmp)
+            _check_package(source, tmp, stage_path)
             publish(tmp, output)
     del held
+
+
+def _arcs(layer: Any) -> list[tuple[Any, str, int]]:
+    """Every layer-naming arc of `layer`: (prim spec path or None for the layer, list op field
+    or "subLayers", index) of each sublayer, reference and payload asset path, in a stable order
+    (specs by path, items in their list op's order, explicit then prepended then appended)."""
+    from pxr import Sdf
+
+    out: list[tuple[Any, str, int]] = [(None, "subLayers", i)
+                                       for i in range(len(layer.subLayerPaths))]
+    specs: list[Any] = []
+    layer.Traverse(Sdf.Path.absoluteRootPath, lambda path: specs.append(path)
+                   if path.IsPrimPath() or path.IsPrimVariantSelectionPath() else None)
+    for path in sorted(specs, key=str):
+        spec = layer.GetPrimAtPath(path)
+        if spec is None:   # a variant set's own path ({set=}): no spec of a prim
+            continue
+        for field in ("referenceList", "payloadList"):
+            op = getattr(spec, field)
+            for kind in ("explicitItems", "prependedItems", "appendedItems"):
+                for i, item in enumerate(getattr(op, kind)):
+                    if item.assetPath:
+                        out.append((path, f"{field}.{kind}", i))
+    return out
+
+
+def _arc_path(layer: Any, arc: tuple[Any, str, int]) -> str:
+    path, field, i = arc
+    if path is None:
+        return str(layer.subLayerPaths[i])
+    name, kind = field.split(".")
+    return str(getattr(getattr(layer.GetPrimAtPath(path), name), kind)[i].assetPath)
+
+
+def _set_arc_path(layer: Any, arc: tuple[Any, str, int], path: str) -> None:
+    from pxr import Sdf
+
+    at, field, i = arc
+    if at is None:
+        layer.subLayerPaths[i] = path
+        return
+    name, kind = field.split(".")
+    op = getattr(layer.GetPrimAtPath(at), name)
+    items = list(getattr(op, kind))
+    old = items[i]
+    cls = Sdf.Reference if name == "referenceList" else Sdf.Payload
+    items[i] = cls(path, old.primPath, old.layerOffset) if name == "payloadList" else \
+        cls(path, old.primPath, old.layerOffset, old.customData)
+    setattr(op, kind, items)
+
+
+def _repair_localised(source: str, folder: str, root_name: str) -> None:
+    """Mend, in the localised `folder` (UsdUtils.LocalizeAsset's copy of the stage `source`),
+    what the localisation loses (usd-core 26.11), by walking the original layers and their
+    copies side by side, arc by arc:
+
+    * the layer offset and scale of a sublayer of any layer but the root (a processed stage
+      always sublayers its input: an input's own offset sublayers lost theirs, and their
+      animation moved against the baked samples);
+    * an arc naming a copy that was never written: one layer reached by two asset paths
+      (``../lib/lamp.usda`` from the shot, ``./lamp.usda`` beside it; an instance wrapper
+      and the input naming one asset) is written once, under one name, and the other name
+      points nowhere. Such an arc is pointed at the copy that was written.
+    """
+    import posixpath
+
+    from pxr import Sdf
+
+    def local(layer_path: str, asset: str) -> str | None:
+        """The localised file an asset path in the localised layer names, if written: beside
+        the layer, and for a search path (no ./ or ../, as UsdUtils writes them) at the
+        package root too, where a package resolves it next."""
+        bases = [os.path.dirname(layer_path)]
+        if not asset.startswith(("./", "../")):
+            bases.append(folder)
+        for base in bases:
+            candidate = os.path.normpath(os.path.join(base, asset))
+            if os.path.isfile(candidate):
+                return os.path.realpath(candidate)
+        return None
+
+    def original(layer: Any, asset: str) -> Any:
+        identifier = Sdf.ComputeAssetPathRelativeToLayer(layer, asset)
+        return Sdf.Layer.FindOrOpen(identifier) if identifier else None
+
+    by_content: dict[str, str] | None = None
+
+    def copies(real: str) -> str | None:
+        """The copy in the folder of the file at `real` (by SHA-256; hashed once)."""
+        nonlocal by_content
+        if by_content is None:
+            by_content = {}
+            for top, _dirs, files in os.walk(folder):
+                for name in sorted(files):
+                    path = os.path.realpath(os.path.join(top, name))
+                    with open(path, "rb") as fh:
+                        by_content.setdefault(hashlib.sha256(fh.read()).hexdigest(), path)
+        try:
+            with open(real, "rb") as fh:
+                return by_content.get(hashlib.sha256(fh.read()).hexdigest())
+        except OSError:
+            return None
+
+    seen: set[tuple[str, str]] = set()  # (original layer, a copy of it) walked
+    copy_of: dict[str, str] = {}        # original layer identifier -> its copy's real path
+    broken: list[tuple[str, tuple[Any, str, int], str]] = []
+    todo = [(Sdf.Layer.FindOrOpen(source), os.path.realpath(os.path.join(folder, root_name)))]
+    while todo:
+        o_layer, l_path = todo.pop()
+        if o_layer is None or (_key(o_layer), l_path) in seen:
+            continue   # (one layer may have two copies: each is walked)
+        seen.add((_key(o_layer), l_path))
+        copy_of.setdefault(_key(o_layer), l_path)
+        l_layer = Sdf.Layer.FindOrOpen(l_path)
+        if l_layer is None:
+            continue
+        dirty = False
+        o_arcs, l_arcs = _arcs(o_layer), _arcs(l_layer)
+        if len(o_arcs) != len(l_arcs):
+            continue   # not the same structure: left as UsdUtils wrote it (checked after)
+        for o_arc, l_arc in zip(o_arcs, l_arcs, strict=True):
+            if o_arc[0] is None and o_layer.subLayerOffsets[o_arc[2]] != \
+                    l_layer.subLayerOffsets[l_arc[2]]:
+                l_layer.subLayerOffsets[l_arc[2]] = o_layer.subLayerOffsets[o_arc[2]]
+                dirty = True
+            target = original(o_layer, _arc_path(o_layer, o_arc))
+            found = local(l_path, _arc_path(l_layer, l_arc))
+            if target is None:
+                continue
+            if found is None:
+                broken.append((_key(target), l_arc, l_path))
+            else:
+                todo.append((target, found))
+        if _repair_asset_values(o_layer, l_layer, l_path, local, copies):
+            dirty = True
+        if dirty:
+            l_layer.Save()
+    for identifier, l_arc, l_path in broken:
+        copy = copy_of.get(identifier)
+        l_layer = Sdf.Layer.FindOrOpen(l_path)
+        if copy is None or l_layer is None:
+            continue   # no copy of it at all: the check after packaging says so
+        rel = posixpath.relpath(copy.replace(os.sep, "/"),
+                                os.path.dirname(l_path).replace(os.sep, "/"))
+        _set_arc_path(l_layer, l_arc, rel if rel.startswith("../") else f"./{rel}")
+        l_layer.Save()
+
+
+def _property_paths(layer: Any) -> list[Any]:
+    """The paths of every property spec of `layer` (variants' included)."""
+    from pxr import Sdf
+
+    paths: list[Any] = []
+    layer.Traverse(Sdf.Path.absoluteRootPath,
+                   lambda path: paths.append(path) if path.IsPropertyPath() else None)
+    return paths
+
+
+def _repair_asset_values(o_layer: Any, l_layer: Any, l_path: str,
+                         local: Callable[[str, str], str | None],
+                         copies: Callable[[str], str | None]) -> bool:
+    """Point each asset value of the localised `l_layer` that names a file the folder does not
+    hold at the copy of the file its original in `o_layer` names (found by content: `copies`
+    maps a real path to the copy of it in the folder). True when something changed."""
+    import posixpath
+
+    from pxr import Ar, Sdf
+
+    def fixed(o_value: Any, l_value: Any) -> Any:
+        if not isinstance(l_value, Sdf.AssetPath) or not isinstance(o_value, Sdf.AssetPath):
+            return l_value
+        if not l_value.path or local(l_path, l_value.path) is not None or not o_value.path:
+            return l_value
+        resolved = str(Ar.GetResolver().Resolve(
+            Sdf.ComputeAssetPathRelativeToLayer(o_layer, o_value.path)))
+        copy = copies(resolved) if resolved else None
+        if copy is None:
+            return l_value
+        rel = posixpath.relpath(copy.replace(os.sep, "/"),
+                                os.path.dirname(l_path).replace(os.sep, "/"))
+        return Sdf.AssetPath(rel if rel.startswith("../") else f"./{rel}")
+
+    dirty = False
+    for path in _property_paths(l_layer):
+        spec, o_spec = l_layer.GetAttributeAtPath(path), o_layer.GetAttributeAtPath(path)
+        if spec is None or o_spec is None or spec.typeName != Sdf.ValueTypeNames.Asset:
+            continue
+        if spec.HasDefaultValue() and o_spec.HasDefaultValue():
+            new = fixed(o_spec.default, spec.default)
+            if new != spec.default:
+                spec.default, dirty = new, True
+        for t in l_layer.ListTimeSamplesForPath(path):
+            value = l_layer.QueryTimeSample(path, t)
+            o_value = o_layer.QueryTimeSample(path, t)
+            new = fixed(o_value, value)
+            if new != value:
+                l_layer.SetTimeSample(path, t, new)
+                dirty = True
+    return dirty
+
+
+def _empty_profile_paths(folder: str) -> None:
+    """Empty every asset path that names a profile in the localised layers of `folder` (the
+    default and every time sample of each asset attribute): what a baked package promises,
+    whatever UsdUtils' processing callback saw (a layer reached by two asset paths is written
+    once, and its copy kept the profile path the callback emptied in the other)."""
+    from pxr import Sdf
+
+    def emptied(value: Any) -> Any:
+        if isinstance(value, Sdf.AssetPath):
+            return Sdf.AssetPath("") if value.path.lower().endswith(PROFILE_SUFFIXES) else value
+        if isinstance(value, (list, tuple)) or type(value).__name__ == "AssetPathArray":
+            return type(value)([emptied(v) for v in value]) if len(value) else value
+        return value
+
+    for top, _dirs, files in os.walk(folder):
+        for name in files:
+            if not name.lower().endswith((".usd", ".usda", ".usdc")):
+                continue
+            layer = Sdf.Layer.FindOrOpen(os.path.join(top, name))
+            if layer is None:
+                continue
+            dirty = False
+            for path in _property_paths(layer):
+                spec = layer.GetAttributeAtPath(path)
+                if spec is None or spec.typeName not in (Sdf.ValueTypeNames.Asset,
+                                                         Sdf.ValueTypeNames.AssetArray):
+                    continue
+                if spec.HasDefaultValue():
+                    new = emptied(spec.default)
+                    if new != spec.default:
+                        spec.default = new
+                        dirty = True
+                for t in layer.ListTimeSamplesForPath(path):
+                    value = layer.QueryTimeSample(path, t)
+                    new = emptied(value)
+                    if new != value:
+                        layer.SetTimeSample(path, t, new)
+                        dirty = True
+            if dirty:
+                layer.Save()
+
+
+def _key(layer: Any) -> str:
+    """One layer whatever asset path reached it: its real path (its identifier when it has
+    none, an anonymous or packaged layer)."""
+    return os.path.realpath(layer.realPath) if layer.realPath else str(layer.identifier)
+
+
+def _check_package(source: str, usdz: str, stage_path: str) -> None:
+    """Raise unless the package `usdz` composes what the stage `source` does: the same prims
+    (path and type) and nothing it names unresolved but the profile paths a baked package
+    empties. A limit of UsdUtils' localisation that the repairs above do not cover is said,
+    rather than a package that lost part of the stage."""
+    from pxr import Sdf, Usd, UsdUtils
+
+    def prims(path: str) -> dict[str, str]:
+        stage = Usd.Stage.Open(path, Usd.Stage.LoadAll)
+        return {str(p.GetPath()): str(p.GetTypeName()) for p in stage.TraverseAll()}
+
+    want, got = prims(source), prims(usdz)
+    lost = sorted(p for p in want if got.get(p) != want[p])
+    if lost:
+        more = f" and {len(lost) - 5} more" if len(lost) > 5 else ""
+        raise UsdiesError(f"{stage_path}: cannot package the stage: the package would lose "
+                          f"{', '.join(lost[:5])}{more} (UsdUtils' localisation of its layers "
+                          "failed there)")
+    _layers, _assets, unresolved = UsdUtils.ComputeAllDependencies(Sdf.AssetPath(usdz))
+    missing = sorted(str(u) for u in unresolved if str(u))
+    if missing:
+        raise UsdiesError(f"{stage_path}: cannot package the stage: the package names "
+                          f"{', '.join(missing[:5])}, which it does not hold")
 
 
 def _zip_folder(folder: str, root_name: str, usdz: str, failure: str) -> None:
