@@ -189,3 +189,33 @@ def test_a_farm_task_from_python_is_the_cli_task(tmp_path: Path) -> None:
     assert tree(tmp_path / "py") == tree(tmp_path / "one")
     text = job_template(shards=5, target="cycles", command="/opt/usdies/bin/usdies")
     assert "default: 5" in text and "default: cycles" in text and "/opt/usdies/bin/usdies" in text
+
+
+@pytest.mark.parametrize("order", ["outside last", "outside first"])
+def test_a_profile_outside_a_stages_roots_is_refused_whatever_read_it_before(
+        tmp_path: Path, order: str) -> None:
+    """Profiles are read once per process (one bake per distinct profile); the roots check of
+    a stage was skipped for a profile an earlier stage of the run had read, so a stage that
+    alone (or in another shard, or first) is refused was processed after a stage allowed to
+    read the same file: the union of shards differed from one run."""
+    from pxr import Usd, UsdLux
+
+    from usdies.cli import main
+    from usdies.usd.schema import BAKED, apply_photometric
+
+    (tmp_path / "lib").mkdir()
+    shutil.copyfile(ROOT / "stages" / "profiles" / "gallery_spot_15.ies",
+                    tmp_path / "lib" / "spot.ies")
+    (tmp_path / "sub").mkdir()
+    for name, file in (("ok.usda", "./lib/spot.ies"), ("sub/outside.usda", "../lib/spot.ies")):
+        stage = Usd.Stage.CreateNew(str(tmp_path / name))
+        apply_photometric(UsdLux.SphereLight.Define(stage, "/L").GetPrim(), file=file)
+        stage.GetRootLayer().Save()
+    stages = [str(tmp_path / "ok.usda"), str(tmp_path / "sub" / "outside.usda")]
+    if order == "outside first":
+        stages.reverse()
+    out = tmp_path / "out"
+    assert main(["process", *stages, "-o", str(out), "-q"]) == 1
+    ok, outside = (Usd.Stage.Open(str(out / n)) for n in ("ok.usda", "outside.usda"))
+    assert ok.GetPrimAtPath("/L").GetAttribute(BAKED["intensity"]).Get() > 0
+    assert outside.GetPrimAtPath("/L").GetAttribute(BAKED["intensity"]).Get() is None

@@ -94,9 +94,7 @@ def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
     on_disk, inner = split_package(resolved)
     if _is_uri(on_disk):
         return _read_through_ar(resolved, MAX_FILE_BYTES)
-    if roots is not None and not _inside(on_disk, roots):
-        raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
-                          f"({', '.join(roots)}); {HOW_TO_ALLOW}")
+    check_roots(resolved, roots)
     try:
         fd = os.open(on_disk, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
                      | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0))
@@ -122,6 +120,19 @@ def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
         return _read_packaged(fd, on_disk, inner, resolved, MAX_FILE_BYTES)
     finally:
         os.close(fd)
+
+
+def check_roots(resolved: str, roots: tuple[str, ...] | None) -> None:
+    """Raise unless the file on disk of a resolved asset (the package for a file inside one)
+    lies inside one of `roots` (symlinks resolved); None allows any, and so does a URI (read
+    through Ar, as :func:`read_asset` reads it).
+
+    Raises:
+        UsdiesError: the file is outside, said to be only that (not what or how large)."""
+    on_disk = split_package(resolved)[0]
+    if roots is not None and not _is_uri(on_disk) and not _inside(on_disk, roots):
+        raise UsdiesError(f"{on_disk}: is outside the folders profiles may be read from "
+                          f"({', '.join(roots)}); {HOW_TO_ALLOW}")
 
 
 def _read_fd(fd: int, path: str, limit: int) -> bytes:

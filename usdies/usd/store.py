@@ -22,7 +22,7 @@ from ..errors import UsdiesError
 from ..formats import write_ies
 from ..photometry import luminous_flux, projected_flux
 from ..profile import PhotometricProfile
-from .assets import parse_profile, read_asset
+from .assets import check_roots, parse_profile, read_asset
 from .interop import Target, renderer_profile
 
 __all__ = ["RendererFile", "TextureStore", "prepare_output"]
@@ -61,10 +61,15 @@ class TextureStore:
         self._renderer: dict[tuple[str, float, str], RendererFile] = {}
 
     def profile_bytes(self, resolved: str) -> tuple[bytes, str]:
-        """A resolved profile's bytes and their sha256 (read once per process)."""
+        """A resolved profile's bytes and their sha256 (read once per process), each time
+        checked against the current stage's allowed roots: read for one stage, a file outside
+        the next stage's folders is refused there all the same (a run's order, its workers and
+        its shards must not decide what a stage may read)."""
         if resolved not in self._profiles:
             data = read_asset(resolved, self.roots)
             self._profiles[resolved] = (data, hashlib.sha256(data).hexdigest())
+        else:
+            check_roots(resolved, self.roots)
         return self._profiles[resolved]
 
     def bake(self, data: bytes, sha: str, resolved: str, layout: str, tolerance: float) -> None:
