@@ -6,13 +6,21 @@ PhotometricLightAPI. :func:`adopt_stage` applies the API to each of them in an o
 ``usdlux``) the light emits what it emitted before under UsdLux's definition, as the usdlux
 renderers read it (see :mod:`usdies.usd.interop`):
 
-* power: the light emitted ``intensity x 2^exposure x Y(color) x factor x cd`` candela
-  (on the axis of a disk or rect light), with factor 1/4 for a sphere light and 1 for a disk
-  or rect light when ``inputs:normalize`` is on, and when it is off the emitter's projected
-  area (pi r^2 for a sphere or disk, w x h for a rect); divided by the profile's mean candela
-  when ``inputs:shaping:ies:normalize`` is on (over the sphere, or over the hemisphere for
-  files whose vertical angles span at most 90 degrees + 0.1 rad, as hdEmbree does). That
-  product is the adopted ``photometric:multiplier``;
+* power: the light emitted ``intensity x 2^exposure x Y(emitted colour) x factor x cd``
+  candela (on the axis of a disk or rect light; the emitted colour is inputs:color times the
+  blackbody colour of inputs:colorTemperature when inputs:enableColorTemperature is on), with
+  factor 1/4 for a sphere light and 1 for a disk or rect light when ``inputs:normalize`` is
+  on, and when it is off the emitter's projected area in world space (pi r^2 for a sphere or
+  disk, w x h for a rect, times the area scale of the light's transform, as hdEmbree measures
+  it); divided by the profile's mean candela when ``inputs:shaping:ies:normalize`` is on
+  (over the sphere, or over the hemisphere for files whose vertical angles span at most 90
+  degrees + 0.1 rad, as hdEmbree does). That product is the adopted
+  ``photometric:multiplier``, at the default time and at every time any of those inputs (or,
+  with inputs:normalize off, a size or a transform above the light) is authored at;
+* variants: a variant set whose variants set a light's inputs (on the light or above it) is
+  walked, and each variant's light is adopted inside that variant of the adoption layer
+  (``/World/Lamp{look=flood}``), never over the light itself, where it would beat every
+  variant;
 * orientation: those renderers put the file's C0 on the light's -X, usdies on +X; the adopted
   ``photometric:file`` is therefore usdies' own rewrite of the file turned 180 degrees about
   the light's axis (written once per profile into ``<output>/profiles/``), so the light keeps
@@ -39,6 +47,7 @@ from .assets import allowed_roots, parse_profile, read_asset, relative_asset, un
 from .author import export_if_changed, root_layer
 from .interop import TARGETS, luminance, renderer_profile
 from .layers import open_stage
+from .variants import Selection, light_variant_sets, variant_path, walk_variants
 
 __all__ = ["AdoptReport", "AdoptedLight", "adopt_stage"]
 
@@ -86,27 +95,202 @@ def _ies_attr(prim: Any) -> Any:
     return None
 
 
-def _get(prim: Any, names: tuple[str, ...], default: Any) -> Any:
+def _get(prim: Any, names: tuple[str, ...], default: Any, time: Any = None) -> Any:
+    """The first of the attributes `names` that is authored, at `time` (None: the default
+    time, where an attribute with time samples only gives its fallback, as USD reads it)."""
     for name in names:
         attr = prim.GetAttribute(name)
         if attr and attr.HasAuthoredValue():
-            return attr.Get()
+            value = attr.Get() if time is None else attr.Get(time)
+            if value is not None:
+                return value
     return default
 
 
-def _factor(prim: Any, light_type: str, normalize: bool) -> float | None:
-    """Candela per unit of intensity x 2^exposure x Y x file candela (on the axis)."""
+_SIZE = {"SphereLight": ("inputs:radius", "radius"), "DiskLight": ("inputs:radius", "radius"),
+         "RectLight": ("inputs:width", "width", "inputs:height", "height")}
+_TIMED = ("inputs:intensity", "intensity", "inputs:exposure", "exposure", "inputs:color",
+          "color", "inputs:enableColorTemperature", "enableColorTemperature",
+          "inputs:colorTemperature", "colorTemperature", "inputs:normalize", "normalize",
+          "inputs:shaping:ies:normalize", "shaping:ies:normalize")
+"""The inputs a UsdLux light's emitted candela depends on that a DCC may animate (with the
+sizes of :data:`_SIZE`, and the transform, when inputs:normalize is off)."""
+
+
+def _world_area_scale(prim: Any, time: Any) -> float:
+    """How the light's transform scales its emitter's area, as the renderers measure it in
+    world space (hdEmbree: the cross product of the transformed X and Y axes): |M x X| x |M
+    x Y| ... for the plane of a disk or rect light, the same for a sphere's projection."""
+    from pxr import Gf, Usd, UsdGeom
+
+    m = UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(
+        Usd.TimeCode.Default() if time is None else time)
+    u, v = m.TransformDir(Gf.Vec3d(1, 0, 0)), m.TransformDir(Gf.Vec3d(0, 1, 0))
+    return float(Gf.Cross(u, v).GetLength())
+
+
+def _factor(prim: Any, light_type: str, normalize: bool, time: Any = None) -> float | None:
+    """Candela per unit of intensity x 2^exposure x Y x file candela (on the axis); with
+    inputs:normalize off the emitter's area in world space (its transform's scale applied)."""
     if light_type == "SphereLight":
-        r = float(_get(prim, ("inputs:radius", "radius"), 0.5))
-        return 0.25 if normalize else math.pi * r * r
+        if normalize:
+            return 0.25
+        r = float(_get(prim, ("inputs:radius", "radius"), 0.5, time))
+        return math.pi * r * r * _world_area_scale(prim, time)
     if light_type == "DiskLight":
-        r = float(_get(prim, ("inputs:radius", "radius"), 0.5))
-        return 1.0 if normalize else math.pi * r * r
+        if normalize:
+            return 1.0
+        r = float(_get(prim, ("inputs:radius", "radius"), 0.5, time))
+        return math.pi * r * r * _world_area_scale(prim, time)
     if light_type == "RectLight":
-        w = float(_get(prim, ("inputs:width", "width"), 1.0))
-        h = float(_get(prim, ("inputs:height", "height"), 1.0))
-        return 1.0 if normalize else w * h
+        if normalize:
+            return 1.0
+        w = float(_get(prim, ("inputs:width", "width"), 1.0, time))
+        h = float(_get(prim, ("inputs:height", "height"), 1.0, time))
+        return w * h * _world_area_scale(prim, time)
     return None
+
+
+def _times(prim: Any, light_type: str) -> list[float]:
+    """The stage times at which the light's emitted candela may change: every time any of
+    :data:`_TIMED` is authored at; with inputs:normalize off anywhere, its sizes' and the
+    transforms' (its own and its ancestors') too."""
+    from pxr import UsdGeom
+
+    times: set[float] = set()
+    names = list(_TIMED)
+    normalize = prim.GetAttribute("inputs:normalize") or prim.GetAttribute("normalize")
+    values = [normalize.Get(), *(normalize.Get(t) for t in normalize.GetTimeSamples())] \
+        if normalize else [False]
+    if not all(bool(v) for v in values):
+        names += _SIZE.get(light_type, ())
+        p = prim
+        while p and not p.IsPseudoRoot():
+            xf = UsdGeom.Xformable(p)
+            if xf:
+                times.update(xf.GetTimeSamples())
+            p = p.GetParent()
+    for name in names:
+        attr = prim.GetAttribute(name)
+        if attr:
+            times.update(attr.GetTimeSamples())
+    return sorted(times)
+
+
+def _adopts(spec: Any) -> bool:
+    """A prim spec (of a variant) that sets what adopting a light reads: an IES file or any
+    UsdLux input (``inputs:`` or the older unprefixed names), or the photometric controls,
+    or a reference or payload (which may bring lights in)."""
+    names = spec.attributes.keys()
+    return any(n.startswith(("inputs:", "photometric:", "shaping:")) or n in _TIMED
+               or n in ("radius", "width", "height") for n in names) \
+        or spec.hasReferences or spec.hasPayloads or str(spec.typeName).endswith("Light")
+
+
+def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
+                 roots: tuple[str, ...], profiles_dir: str, outdir: str,
+                 report: AdoptReport) -> None:
+    """Adopt one light (in the variants `selections`, where its override goes) into
+    `layer`, its entry added to `report`."""
+    from pxr import Sdf, Usd, UsdLux
+
+    from .controls import color_space_of
+
+    attr = _ies_attr(prim)
+    if attr is None:
+        return
+    asset = attr.Get()
+    where = variant_path(str(prim.GetPath()), selections)
+    entry = AdoptedLight(where, asset.path, "error")
+    report.lights.append(entry)
+    if prim.IsInstanceProxy():
+        entry.status, entry.message = "skipped", ("inside an instance, which cannot be "
+                                                  "overridden; adopt the asset itself")
+        return
+    light_type = str(prim.GetTypeName())
+    if light_type not in _SIZE:
+        entry.message = f"a {light_type} has no single intensity factor to carry over"
+        return
+    if not asset.resolvedPath:
+        entry.message = f"the IES file {asset.path} does not resolve" \
+            f"{unresolved_hint(asset.path)}"
+        return
+    try:
+        profile = parse_profile(read_asset(asset.resolvedPath, roots), asset.resolvedPath)
+    except UsdiesError as exc:
+        entry.message = str(exc)
+        return
+    space = color_space_of(prim)
+    means: dict[bool, float] = {}
+
+    def multiplier(time: Any) -> float | str:
+        """The multiplier at a stage time (None: the default time), or why there is none."""
+        normalize = bool(_get(prim, ("inputs:normalize", "normalize"), False, time))
+        factor = _factor(prim, light_type, normalize, time)
+        assert factor is not None
+        color = tuple(float(c) for c in _get(prim, ("inputs:color", "color"), (1, 1, 1), time))
+        if bool(_get(prim, ("inputs:enableColorTemperature", "enableColorTemperature"), False,
+                     time)):   # what the light emits: the colour times its blackbody's
+            b = UsdLux.BlackbodyTemperatureAsRgb(float(_get(
+                prim, ("inputs:colorTemperature", "colorTemperature"), 6500.0, time)))
+            color = (color[0] * b[0], color[1] * b[1], color[2] * b[2])
+        m = (float(_get(prim, ("inputs:intensity", "intensity"), 1.0, time))
+             * 2.0 ** float(_get(prim, ("inputs:exposure", "exposure"), 0.0, time))
+             * luminance((color[0], color[1], color[2]), space) * factor)
+        if bool(_get(prim, ("inputs:shaping:ies:normalize", "shaping:ies:normalize"), False,
+                     time)):
+            v = profile.vertical_angles
+            hemisphere = bool(v[-1] - v[0] <= 90.0 + math.degrees(0.1))
+            if hemisphere not in means:
+                means[hemisphere] = luminous_flux(profile).value / (
+                    (2.0 if hemisphere else 4.0) * math.pi)
+            if not means[hemisphere] > 0:
+                return "the profile emits no light to normalise by"
+            m /= means[hemisphere]
+        if not (math.isfinite(m) and m >= 0):
+            return f"the multiplier it needs is {m}; expected a finite number >= 0"
+        return float(m)
+
+    default = multiplier(None)
+    times = _times(prim, light_type)
+    samples = [(t, multiplier(Usd.TimeCode(t))) for t in times]
+    bad = next((m for m in [default, *(m for _, m in samples)] if isinstance(m, str)), None)
+    if bad is not None or isinstance(default, str):
+        entry.message = str(bad)
+        return
+    notes = []
+    if samples:
+        notes.append(f"animated: the multiplier is authored at the {len(samples)} time(s) "
+                     "its intensity, exposure, colour, size or transform is")
+    scale = _get(prim, ("inputs:shaping:ies:angleScale", "shaping:ies:angleScale"), 0.0)
+    if scale:
+        notes.append(f"its IES angle scale {scale:g} is not carried over")
+    cone = _get(prim, ("inputs:shaping:cone:angle", "shaping:cone:angle"), None)
+    if cone is not None and float(cone) < 180.0:
+        notes.append(f"its cone of {float(cone):g} degrees is not carried over")
+    # the file as the usdlux renderers showed it, in usdies' frame: turned 180 degrees
+    turned = renderer_profile(profile, TARGETS["usdlux"])
+    name = hashlib.sha256(f"{profile.sha256}|adopt|{__version__}".encode()).hexdigest()[:24]
+    path = os.path.join(profiles_dir, f"{name}.ies")
+    try:
+        if not os.path.isfile(path):
+            os.makedirs(profiles_dir, exist_ok=True)
+            write_ies(turned, path, version="2002")
+    except (OSError, UsdiesError) as exc:
+        entry.message = f"cannot write the adopted profile: {exc}"
+        return
+    spec = Sdf.CreatePrimInLayer(layer, Sdf.Path(where))
+    spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=[schema.API_NAME]))
+    vt = Sdf.ValueTypeNames
+    Sdf.AttributeSpec(spec, schema.FILE, vt.Asset).default = Sdf.AssetPath(
+        relative_asset(path, outdir))
+    Sdf.AttributeSpec(spec, schema.MODE, vt.Token,
+                      variability=Sdf.VariabilityUniform).default = "profile"
+    mult = Sdf.AttributeSpec(spec, schema.MULTIPLIER, vt.Float)
+    mult.default = default
+    for t, m in samples:
+        layer.SetTimeSample(mult.path, t, m)
+    entry.status, entry.multiplier, entry.message = "adopted", default, "; ".join(notes)
 
 
 def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
@@ -115,7 +299,6 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
     for bad input: problems are in the report."""
     from pxr import Sdf, Usd, UsdLux
 
-    from .controls import color_space_of
     from .process import output_names
 
     schema.ensure_registered()
@@ -145,77 +328,25 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
     profiles_dir = os.path.join(outdir, "profiles")
     layer = Sdf.Layer.CreateAnonymous(".usda")
     predicate = Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)
-    target = TARGETS["usdlux"]
-    for prim in Usd.PrimRange.Stage(stage, predicate):
-        if not prim.HasAPI(UsdLux.LightAPI) or prim.HasAPI(schema.API_NAME):
+    roots_with_variants: list[str] = []
+
+    def visit(prim: Any, selections: tuple[Selection, ...]) -> None:
+        if prim.HasAPI(UsdLux.LightAPI) and not prim.HasAPI(schema.API_NAME):
+            _adopt_light(prim, selections, layer, roots, profiles_dir, outdir, report)
+
+    it = iter(Usd.PrimRange.Stage(stage, predicate))
+    for prim in it:
+        # a variant set whose variants set a light's inputs: each variant is adopted inside
+        # its own variant (authored on the light, the adoption would beat every variant's)
+        if not prim.IsInstance() and not prim.IsInstanceProxy() and \
+                light_variant_sets(prim, _adopts):
+            roots_with_variants.append(str(prim.GetPath()))
+            it.PruneChildren()
             continue
-        attr = _ies_attr(prim)
-        if attr is None:
-            continue
-        asset = attr.Get()
-        entry = AdoptedLight(str(prim.GetPath()), asset.path, "error")
-        report.lights.append(entry)
-        if prim.IsInstanceProxy():
-            entry.status, entry.message = "skipped", ("inside an instance, which cannot be "
-                                                      "overridden; adopt the asset itself")
-            continue
-        light_type = str(prim.GetTypeName())
-        normalize = bool(_get(prim, ("inputs:normalize", "normalize"), False))
-        factor = _factor(prim, light_type, normalize)
-        if factor is None:
-            entry.message = f"a {light_type} has no single intensity factor to carry over"
-            continue
-        if not asset.resolvedPath:
-            entry.message = f"the IES file {asset.path} does not resolve" \
-                f"{unresolved_hint(asset.path)}"
-            continue
-        try:
-            profile = parse_profile(read_asset(asset.resolvedPath, roots), asset.resolvedPath)
-        except UsdiesError as exc:
-            entry.message = str(exc)
-            continue
-        color = tuple(float(c) for c in _get(prim, ("inputs:color", "color"), (1, 1, 1)))
-        m = (float(_get(prim, ("inputs:intensity", "intensity"), 1.0))
-             * 2.0 ** float(_get(prim, ("inputs:exposure", "exposure"), 0.0))
-             * luminance((color[0], color[1], color[2]), color_space_of(prim)) * factor)
-        if bool(_get(prim, ("inputs:shaping:ies:normalize", "shaping:ies:normalize"), False)):
-            v = profile.vertical_angles
-            hemisphere = v[-1] - v[0] <= 90.0 + math.degrees(0.1)
-            mean = luminous_flux(profile).value / ((2.0 if hemisphere else 4.0) * math.pi)
-            if not mean > 0:
-                entry.message = "the profile emits no light to normalise by"
-                continue
-            m /= mean
-        if not (math.isfinite(m) and m >= 0):
-            entry.message = f"the multiplier it needs is {m}; expected a finite number >= 0"
-            continue
-        notes = []
-        scale = _get(prim, ("inputs:shaping:ies:angleScale", "shaping:ies:angleScale"), 0.0)
-        if scale:
-            notes.append(f"its IES angle scale {scale:g} is not carried over")
-        cone = _get(prim, ("inputs:shaping:cone:angle", "shaping:cone:angle"), None)
-        if cone is not None and float(cone) < 180.0:
-            notes.append(f"its cone of {float(cone):g} degrees is not carried over")
-        # the file as the usdlux renderers showed it, in usdies' frame: turned 180 degrees
-        turned = renderer_profile(profile, target)
-        name = hashlib.sha256(f"{profile.sha256}|adopt|{__version__}".encode()).hexdigest()[:24]
-        path = os.path.join(profiles_dir, f"{name}.ies")
-        try:
-            if not os.path.isfile(path):
-                os.makedirs(profiles_dir, exist_ok=True)
-                write_ies(turned, path, version="2002")
-        except (OSError, UsdiesError) as exc:
-            entry.message = f"cannot write the adopted profile: {exc}"
-            continue
-        spec = Sdf.CreatePrimInLayer(layer, prim.GetPath())
-        spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=[schema.API_NAME]))
-        vt = Sdf.ValueTypeNames
-        Sdf.AttributeSpec(spec, schema.FILE, vt.Asset).default = Sdf.AssetPath(
-            relative_asset(path, outdir))
-        Sdf.AttributeSpec(spec, schema.MODE, vt.Token,
-                          variability=Sdf.VariabilityUniform).default = "profile"
-        Sdf.AttributeSpec(spec, schema.MULTIPLIER, vt.Float).default = m
-        entry.status, entry.multiplier, entry.message = "adopted", m, "; ".join(notes)
+        visit(prim, ())
+    for path in roots_with_variants:
+        walk_variants(stage, stage.GetPrimAtPath(path), visit,
+                      sets=lambda p: light_variant_sets(p, _adopts))
     layer.documentation = (f"PhotometricLightAPI adopted by usdies {__version__} onto the IES "
                            f"lights of {os.path.basename(stage_path)}. Generated: do not edit.")
     root = root_layer(stage.GetRootLayer(), stage_path, adopted_out, outdir)

@@ -116,6 +116,10 @@ def override_layer(lights: Sequence[tuple[str, Timeline, tuple[str, ...]]],
             if parent != "/" and parent not in parents:
                 Sdf.CreatePrimInLayer(layer, Sdf.Path(parent))
                 parents.add(parent)
+            if spec_path.IsPrimVariantSelectionPath():
+                # the light's own variant (/World/Lamp{look=warm}): its variant set and
+                # variant specs made first (CopySpec into it needs them: it raised)
+                Sdf.CreatePrimInLayer(layer, spec_path)
             if layer.GetPrimAtPath(spec_path):  # already there (an ancestor of another light)
                 _author(layer, path, result)
             else:

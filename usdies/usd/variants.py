@@ -23,11 +23,19 @@ from .schema import API_NAME
 __all__ = ["Selection", "light_variant_sets", "variant_path", "walk_variants"]
 
 
-def _spec_has_lights(spec: Any) -> bool:
-    """A prim spec (of a variant) whose subtree may hold or change a photometric light."""
+def _spec_has_lights(spec: Any, matters: Callable[[Any], bool] | None = None) -> bool:
+    """A prim spec (of a variant) whose subtree may hold or change a photometric light (with
+    `matters`: holds a spec for which it is true)."""
     stack = [spec]
     while stack:
         s = stack.pop()
+        if matters is not None:
+            if matters(s):
+                return True
+            for vs in s.variantSets.values():
+                stack.extend(v.primSpec for v in vs.variants.values())
+            stack.extend(s.nameChildren.values())
+            continue
         api = s.GetInfo("apiSchemas") if s.HasInfo("apiSchemas") else None
         if api is not None and API_NAME in list(api.GetAddedOrExplicitItems()):
             return True
@@ -41,8 +49,10 @@ def _spec_has_lights(spec: Any) -> bool:
     return False
 
 
-def light_variant_sets(prim: Any) -> list[str]:
-    """The names of `prim`'s variant sets whose variants may hold photometric lights."""
+def light_variant_sets(prim: Any,
+                       matters: Callable[[Any], bool] | None = None) -> list[str]:
+    """The names of `prim`'s variant sets whose variants may hold photometric lights (with
+    `matters`, those with a spec in their variants' subtrees for which it is true)."""
     if not prim.HasVariantSets():
         return []
     names = list(prim.GetVariantSets().GetNames())
@@ -51,7 +61,7 @@ def light_variant_sets(prim: Any) -> list[str]:
         found = False
         for spec in prim.GetPrimStack():
             vs = spec.variantSets.get(name)
-            if vs is not None and any(_spec_has_lights(v.primSpec)
+            if vs is not None and any(_spec_has_lights(v.primSpec, matters)
                                       for v in vs.variants.values()):
                 found = True
                 break
@@ -78,11 +88,12 @@ def variant_path(path: str, selections: tuple[Selection, ...]) -> str:
 
 
 def walk_variants(stage: Any, root: Any, visit: Callable[[Any, tuple[Selection, ...]], None],
-                  ) -> int:
+                  sets: Callable[[Any], list[str]] = light_variant_sets) -> int:
     """Call ``visit(prim, selections)`` for `root`'s subtree in every combination of the
     variants of the light variant sets in it (nested ones revealed by a selection included);
     `visit` sees each subtree prim under the selections in force. Returns the number of
-    variant switches made (each recomposes only the switched prim's subtree)."""
+    variant switches made (each recomposes only the switched prim's subtree). `sets` names
+    a prim's variant sets to walk (by default :func:`light_variant_sets`)."""
     from pxr import Usd
 
     switches = 0
@@ -92,7 +103,7 @@ def walk_variants(stage: Any, root: Any, visit: Callable[[Any, tuple[Selection, 
         for p in Usd.PrimRange(top, Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate)):
             if p.IsInstance() or p.IsInstanceProxy():   # nothing in an instance can change
                 continue
-            for name in light_variant_sets(p):
+            for name in sets(p):
                 if (str(p.GetPath()), name) not in done:
                     yield p, name
                     return
