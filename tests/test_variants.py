@@ -184,3 +184,28 @@ def test_a_light_variant_set_inside_an_instance_is_left_alone(folder: Path) -> N
     r = process_stage(str(folder / "shot.usda"), str(folder / "out"))
     assert r.error is None, r.error
     assert all(lr.status == "baked" for lr in r.lights) and r.lights
+
+
+def test_a_light_with_its_own_variant_set_gets_its_results_in_each_variant(
+        folder: Path) -> None:
+    """The variant set on the light itself (/World/Lamp{look=...}), as Maya's and Houdini's
+    look variants are authored: authoring the results raised an internal error (the variant
+    spec was copied into before its variant set existed)."""
+    layer = Sdf.Layer.CreateNew(str(folder / "shot.usda"))
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+    spec = lamp(world, "Lamp", SPOT)
+    spec.RemoveProperty(spec.attributes["photometric:file"])   # (it would beat the variants)
+    Sdf.AttributeSpec(variant(spec, "look", "flood"), "photometric:file",
+                      vt.Asset).default = Sdf.AssetPath(FLOOD)
+    bright = variant(spec, "look", "bright")
+    Sdf.AttributeSpec(bright, "photometric:file", vt.Asset).default = Sdf.AssetPath(SPOT)
+    Sdf.AttributeSpec(bright, "photometric:multiplier", vt.Float).default = 3.0
+    spec.variantSelections["look"] = "bright"
+    layer.Save()
+    r = process_stage(str(folder / "shot.usda"), str(folder / "out"))
+    assert r.ok, r.to_json()["errors"]
+    for look, want in (("flood", intensity_of(FLOOD, 1.0)), ("bright", intensity_of(SPOT, 3.0))):
+        stage = open_output(folder, {"/World/Lamp": {"look": look}})
+        assert baked(stage, "/World/Lamp").intensity == pytest.approx(want, rel=1e-6)
+    out = Sdf.Layer.FindOrOpen(str(folder / "out" / "shot.photometric.usda"))
+    assert out.GetPrimAtPath("/World/Lamp{look=flood}") is not None
