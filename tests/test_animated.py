@@ -316,3 +316,50 @@ def test_results_of_controls_that_are_no_longer_animated_are_checked(folder: Pat
     layer.Save()
     found = validate_stage(Usd.Stage.Open(str(folder / "out" / "shot.usda")), builtin=False)
     assert [e.GetIdentifier().rsplit(".", 1)[-1] for e in found] == ["BakedResultsStale"]
+
+
+def test_a_multiplier_animated_by_value_clips_with_a_manifest_is_baked_per_frame(
+        tmp_path: Path) -> None:
+    """Clips with a manifest (as usdstitchclips writes them), in a sublayer: USD lists the
+    clip layers among the used layers only once a clip value was read, so the stage was
+    judged unanimated and the light baked constant."""
+    from pxr import Sdf, Usd
+
+    shutil.copyfile(ROOT / "stages" / "profiles" / "gallery_spot_15.ies", tmp_path / "spot.ies")
+    (tmp_path / "clips").mkdir()
+    clip = Sdf.Layer.CreateNew(str(tmp_path / "clips" / "clip.usda"))
+    clip_stage = Usd.Stage.Open(clip)
+    a = clip_stage.DefinePrim("/World/L").CreateAttribute(
+        "photometric:multiplier", Sdf.ValueTypeNames.Float)
+    a.Set(1.0, 0)
+    a.Set(4.0, 10)
+    clip.Save()
+    manifest = Sdf.Layer.CreateNew(str(tmp_path / "clips" / "manifest.usda"))
+    manifest_stage = Usd.Stage.Open(manifest)
+    manifest_stage.OverridePrim("/World/L").CreateAttribute(
+        "photometric:multiplier", Sdf.ValueTypeNames.Float)
+    manifest.Save()
+    layer = Sdf.Layer.CreateNew(str(tmp_path / "set.usda"))
+    stage = Usd.Stage.Open(layer)
+    stage.SetDefaultPrim(stage.DefinePrim("/World", "Xform"))
+    light = stage.DefinePrim("/World/L", "SphereLight")
+    light.SetMetadata("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["PhotometricLightAPI"]))
+    light.CreateAttribute("photometric:file", Sdf.ValueTypeNames.Asset).Set(
+        Sdf.AssetPath("./spot.ies"))
+    clips = Usd.ClipsAPI(light)
+    clips.SetClipAssetPaths([Sdf.AssetPath("./clips/clip.usda")])
+    clips.SetClipPrimPath("/World/L")
+    clips.SetClipManifestAssetPath(Sdf.AssetPath("./clips/manifest.usda"))
+    clips.SetClipActive([(0, 0)])
+    clips.SetClipTimes([(0, 0), (10, 10)])
+    layer.Save()
+    (tmp_path / "shot.usda").write_text('#usda 1.0\n(\n    defaultPrim = "World"\n'
+                                        '    subLayers = [@./set.usda@]\n)\n')
+    # nothing of the clips held open here: as in a farm process, the stage opens them itself
+    del a, clip_stage, clip, manifest_stage, manifest, clips, light, stage, layer
+    r = process_stage(str(tmp_path / "shot.usda"), str(tmp_path / "out"))
+    assert r.ok
+    out = Usd.Stage.Open(str(tmp_path / "out" / "shot.usda"))
+    baked = out.GetPrimAtPath("/World/L").GetAttribute(S.BAKED["intensity"])
+    assert baked.GetTimeSamples() == [0.0, 10.0]
+    assert baked.Get(10) == pytest.approx(4 * baked.Get(0), rel=1e-6)

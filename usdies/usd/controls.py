@@ -119,10 +119,17 @@ class LightError(UsdiesError):
 
 
 def stage_is_animated(stage: Any) -> bool:
-    """True when any layer the stage uses (value clips' layers included) holds a time sample:
-    otherwise no control can be animated, and no light need be asked for its samples."""
-    return any(layer.ListAllTimeSamples()
-               for layer in stage.GetUsedLayers(includeClipLayers=True))
+    """True when any layer the stage uses holds a time sample or authors value clips:
+    otherwise no control can be animated, and no light need be asked for its samples.
+
+    (The clip layers themselves are no guide: USD lists them among the used layers only once
+    a clip value has been read, and with a manifest it opens none before; a stage whose
+    multiplier came from clips was baked constant.)"""
+    from .layers import authors_clips
+
+    layers = stage.GetUsedLayers(includeClipLayers=True)
+    return any(layer.ListAllTimeSamples() for layer in layers) or \
+        any(authors_clips(layer) for layer in layers)
 
 
 def control_times(prim: Any) -> tuple[float, ...]:

@@ -160,6 +160,20 @@ def evaluated(expression: str, variables: dict[str, Any]) -> str:
     return value if isinstance(value, str) else ""
 
 
+def authors_clips(layer: Any) -> bool:
+    """True when `layer` authors value clips (``clips`` metadata on any prim spec, variants
+    included); a text layer without the word "clip" in its bytes authors none."""
+    path = layer.realPath
+    if path and path.endswith(".usda") and "[" not in layer.identifier:
+        try:
+            with open(path, "rb") as f:
+                if b"clip" not in f.read():
+                    return False
+        except OSError:
+            return False
+    return next(_clip_specs(layer.pseudoRoot), None) is not None
+
+
 def _clip_assets(layer: Any, variables: dict[str, Any]) -> list[str]:
     """The asset paths of the value clips `layer` authors: every clip set's clips, manifest and
     template (a template with its ``#`` frame digits, as authored). A text layer that does not
