@@ -536,7 +536,9 @@ def test_a_stage_that_does_not_parse_is_a_one_line_error_naming_its_line(
 @pytest.mark.parametrize("what", ["value clip", "profile with profiles", "texture"])
 def test_usdies_package_refuses_a_fifo_it_would_read(tmp_path: Path, what: str) -> None:
     """UsdUtils follows every asset path into the package: a FIFO among them would block
-    `usdies package` for good. A profile left out of a baked package is never read."""
+    `usdies package` for good. A baked package localises the profiles too (and leaves them
+    out after: localising without them, through a processing callback, made USD raise on a
+    referenced .usdz), so a FIFO in place of a profile is refused there as well."""
     src = light_stage(tmp_path / "shot" / "shot.usda")
     out = tmp_path / "out"
     assert cli("process", str(src), "-o", str(out), "-q").returncode == 0
@@ -561,9 +563,10 @@ def test_usdies_package_refuses_a_fifo_it_would_read(tmp_path: Path, what: str) 
     assert r.returncode == 1 and "Traceback" not in r.stderr, r.stderr
     assert f"{fifo}: is not a regular file" in r.stderr, r.stderr
     assert not (tmp_path / "p.usdz").exists()
-    if what == "profile with profiles":   # baked only: the profile stays out, unread
+    if what == "profile with profiles":   # baked: refused alike, before anything blocks
         r = cli("package", str(out / "shot.usda"), "-o", str(tmp_path / "p.usdz"))
-        assert r.returncode == 0, r.stderr
+        assert r.returncode == 1 and f"{fifo}: is not a regular file" in r.stderr, r.stderr
+        assert not (tmp_path / "p.usdz").exists()
 
 
 def test_a_fifo_in_place_of_a_baked_texture_blocks_neither_process_nor_render(

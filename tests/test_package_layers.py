@@ -281,3 +281,41 @@ def Xform "World"
     err = capsys.readouterr().err
     assert "cannot package the stage: the package would lose /World/A/Bulb" in err
     assert not pkg.exists() and not [p for p in tmp_path.iterdir() if ".usdies-tmp" in p.name]
+
+
+def test_a_referenced_usdz_asset_goes_in_whole(tmp_path: Path) -> None:
+    """A stage referencing a packaged asset (lamp.usdz, its profile inside): emptying the
+    profile path inside that package raised USD's raw error out of the localisation."""
+    from pxr import Sdf, UsdUtils
+
+    shutil.copyfile(SPOT, write(tmp_path / "asset/spot.ies", ""))
+    write(tmp_path / "asset/lamp.usda", LAMP)
+    assert UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(tmp_path / "asset/lamp.usda")),
+                                         str(tmp_path / "asset/lamp.usdz"))
+    src = write(tmp_path / "shot/shot.usda", f"""#usda 1.0
+(
+    {META}
+)
+def Xform "World"
+{{
+    def Xform "A" (
+        prepend references = @../asset/lamp.usdz@
+    )
+    {{
+    }}
+}}
+""")
+    want = package_both_ways(src, tmp_path)
+    assert set(want) == {"/World/A/Bulb"}
+
+
+def test_a_stage_that_was_not_processed_is_refused(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    shutil.copyfile(SPOT, write(tmp_path / "asset/spot.ies", ""))
+    src = write(tmp_path / "asset/lamp.usda", LAMP)
+    for extra in ([], ["--with-profiles"]):
+        assert main(["package", str(src), "-o", str(tmp_path / "p.usdz"), *extra]) == 1
+        err = capsys.readouterr().err
+        assert "1 photometric light(s) carry no baked results (/Lamp/Bulb)" in err
+        assert "package the output of usdies process" in err
+    assert not (tmp_path / "p.usdz").exists()

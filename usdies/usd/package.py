@@ -86,16 +86,18 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     try:
         for asset in assets:
             path = split_package(str(asset))[0]
-            if profiles or not path.lower().endswith(PROFILE_SUFFIXES):  # (else never read)
-                check_regular(path, "a file to package")
+            check_regular(path, "a file to package")   # (UsdUtils copies each)
     except UsdiesError as exc:
         raise UsdiesError(f"{stage_path}: cannot package the stage: {exc}") from None
 
-    def keep(_layer: Any, info: Any) -> Any:
-        if not profiles and str(info.assetPath).lower().endswith(PROFILE_SUFFIXES):
-            return UsdUtils.DependencyInfo()          # left out: the path is emptied
-        return info
-
+    unprocessed = _unprocessed(source)
+    if unprocessed:
+        more = f" and {len(unprocessed) - 3} more" if len(unprocessed) > 3 else ""
+        raise UsdiesError(f"{stage_path}: cannot package the stage: {len(unprocessed)} "
+                          f"photometric light(s) carry no baked results "
+                          f"({', '.join(unprocessed[:3])}{more}); package the output of "
+                          "usdies process (its lights that failed say why in its report)")
+    want = _prims(source)
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     inlined = _inlined_tilts([split_package(str(a))[0] for a in assets]) if profiles else {}
     # localised into a folder, changed there, and the folder zipped as it is (re-packaging
@@ -103,8 +105,13 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     # a subfolder names its dependencies by package-root paths, which only resolve inside a
     # package; the rest of a layered stage was left out, the package held no prim)
     with tempfile.TemporaryDirectory(prefix="usdies-package-") as folder:
-        done = UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False) if profiles \
-            else UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False, keep)
+        try:   # (no processing callback: with one, USD tries to edit the layers of a
+            # referenced .usdz and raises; the profiles are left out below instead)
+            done = UsdUtils.LocalizeAsset(Sdf.AssetPath(source), folder, False)
+        except Exception as exc:   # USD's own errors (Tf.ErrorException): said in one line
+            why = " ".join(str(exc).split())
+            raise UsdiesError(f"{stage_path}: cannot gather the stage's dependencies: "
+                              f"{why}") from None
         if not done:
             raise UsdiesError(f"{stage_path}: cannot gather the stage's dependencies")
         root_name = os.path.basename(source)
@@ -113,6 +120,7 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
             _write_inlined(folder, inlined)
         else:
             _empty_profile_paths(folder)
+            _remove_profiles(folder)
             root = Sdf.Layer.FindOrOpen(os.path.join(folder, root_name))
             if root is None:
                 raise UsdiesError(f"{stage_path}: the localised root layer is missing")
@@ -125,7 +133,7 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
             _zip_folder(folder, root_name, tmp, f"{stage_path}: cannot package the stage into "
                                                 f"{output}")
             mark_utf8_names(tmp)
-            _check_package(source, tmp, stage_path)
+            _check_package(want, tmp, stage_path)
             publish(tmp, output)
     del held
 
@@ -265,6 +273,7 @@ def _repair_localised(source: str, folder: str, root_name: str) -> None:
             dirty = True
         if dirty:
             l_layer.Save()
+    mended: dict[str, Any] = {}   # each layer saved once, however many arcs it mends
     for identifier, l_arc, l_path in broken:
         copy = copy_of.get(identifier)
         l_layer = Sdf.Layer.FindOrOpen(l_path)
@@ -273,6 +282,8 @@ def _repair_localised(source: str, folder: str, root_name: str) -> None:
         rel = posixpath.relpath(copy.replace(os.sep, "/"),
                                 os.path.dirname(l_path).replace(os.sep, "/"))
         _set_arc_path(l_layer, l_arc, rel if rel.startswith("../") else f"./{rel}")
+        mended[l_path] = l_layer
+    for l_layer in mended.values():
         l_layer.Save()
 
 
@@ -371,24 +382,56 @@ def _empty_profile_paths(folder: str) -> None:
                 layer.Save()
 
 
+def _remove_profiles(folder: str) -> None:
+    """Remove the copies of the profiles (and renderer-facing IES files) from the localised
+    `folder` of a baked package, whose paths to them are emptied; a referenced .usdz goes in
+    whole, as it is."""
+    for top, _dirs, files in os.walk(folder):
+        for name in files:
+            if name.lower().endswith(PROFILE_SUFFIXES):
+                os.remove(os.path.join(top, name))
+
+
 def _key(layer: Any) -> str:
     """One layer whatever asset path reached it: its real path (its identifier when it has
     none, an anonymous or packaged layer)."""
     return os.path.realpath(layer.realPath) if layer.realPath else str(layer.identifier)
 
 
-def _check_package(source: str, usdz: str, stage_path: str) -> None:
-    """Raise unless the package `usdz` composes what the stage `source` does: the same prims
-    (path and type) and nothing it names unresolved but the profile paths a baked package
-    empties. A limit of UsdUtils' localisation that the repairs above do not cover is said,
-    rather than a package that lost part of the stage."""
-    from pxr import Sdf, Usd, UsdUtils
+def _prims(path: str) -> dict[str, str]:
+    """Every prim of the stage at `path` (payloads loaded), by path: its type name."""
+    from pxr import Usd
 
-    def prims(path: str) -> dict[str, str]:
-        stage = Usd.Stage.Open(path, Usd.Stage.LoadAll)
-        return {str(p.GetPath()): str(p.GetTypeName()) for p in stage.TraverseAll()}
+    stage = Usd.Stage.Open(path, Usd.Stage.LoadAll)
+    return {str(p.GetPath()): str(p.GetTypeName()) for p in stage.TraverseAll()}
 
-    want, got = prims(source), prims(usdz)
+
+def _unprocessed(path: str) -> list[str]:
+    """The photometric lights of the stage at `path` (instance proxies included) that carry
+    no baked results: a stage that was not processed, or whose lights failed."""
+    from pxr import Usd
+
+    from .schema import API_NAME, BAKED
+
+    stage = Usd.Stage.Open(path, Usd.Stage.LoadAll)
+    out = []
+    for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(
+            Usd.PrimAllPrimsPredicate)):
+        if prim.HasAPI(API_NAME):
+            attr = prim.GetAttribute(BAKED["intensity"])
+            if not attr or not attr.HasAuthoredValue():
+                out.append(str(prim.GetPath()))
+    return out
+
+
+def _check_package(want: dict[str, str], usdz: str, stage_path: str) -> None:
+    """Raise unless the package `usdz` composes what the stage does (`want`: its prims, see
+    :func:`_prims`): the same prims (path and type) and nothing it names unresolved but the
+    profile paths a baked package empties. A limit of UsdUtils' localisation that the repairs
+    above do not cover is said, rather than a package that lost part of the stage."""
+    from pxr import Sdf, UsdUtils
+
+    got = _prims(usdz)
     lost = sorted(p for p in want if got.get(p) != want[p])
     if lost:
         more = f" and {len(lost) - 5} more" if len(lost) > 5 else ""
