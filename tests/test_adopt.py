@@ -136,3 +136,57 @@ def test_adopted_lights_emit_what_they_emitted_at_every_time_and_in_every_varian
     layer = Sdf.Layer.FindOrOpen(str(tmp_path / "adopted" / "dcc_v003.adopted.usda"))
     assert layer.GetPrimAtPath("/World/Var{look=flood}") is not None
     assert layer.GetPropertyAtPath("/World/Var.photometric:multiplier") is None
+
+
+def test_a_light_sized_by_an_animated_or_variant_transform_above_it(tmp_path: Path) -> None:
+    """inputs:normalize off: the emitter's world-space area follows the scale of the Xforms
+    above the light. A scale keyed 1 -> 3 (the area a product of two interpolated scales:
+    the multiplier is sampled every frame, 1.28x off at frame 5 when keyed at 1 and 10 only)
+    and a variant set on the parent that only changes its scale (not walked: the big
+    variant 16x too dark)."""
+    shutil.copyfile(PROFILES / "gallery_spot_15.ies", tmp_path / "spot.ies")
+    stage = Usd.Stage.CreateNew(str(tmp_path / "rig.usda"))
+    UsdGeom.Xform.Define(stage, "/World")
+
+    def disk(path: str) -> Usd.Prim:
+        prim = UsdLux.DiskLight.Define(stage, path).GetPrim()
+        UsdLux.ShapingAPI.Apply(prim)
+        prim.GetAttribute("inputs:shaping:ies:file").Set(Sdf.AssetPath("./spot.ies"))
+        prim.GetAttribute("inputs:normalize").Set(False)
+        prim.GetAttribute("inputs:intensity").Set(10.0)
+        return prim
+
+    rig = UsdGeom.Xform.Define(stage, "/World/ScaleRig")
+    scale = rig.AddScaleOp()
+    scale.Set(Gf.Vec3f(1, 1, 1), 1.0)
+    scale.Set(Gf.Vec3f(3, 3, 1), 10.0)
+    disk("/World/ScaleRig/Disk")
+    sized = UsdGeom.Xform.Define(stage, "/World/SizeRig")
+    sizes = sized.GetPrim().GetVariantSets().AddVariantSet("size")
+    for name, s in (("small", 1.0), ("big", 4.0)):
+        sizes.AddVariant(name)
+        sizes.SetVariantSelection(name)
+        with sizes.GetVariantEditContext():
+            UsdGeom.Xformable(sized).AddScaleOp().Set(Gf.Vec3f(s, s, 1))
+    sizes.SetVariantSelection("small")
+    disk("/World/SizeRig/Disk")
+    stage.GetRootLayer().Save()
+    src = tmp_path / "rig.usda"
+    assert main(["adopt", str(src), "-o", str(tmp_path / "adopted")]) == 0
+    assert main(["process", str(tmp_path / "adopted" / "rig.usda"), "-o",
+                 str(tmp_path / "out"), "-q"]) == 0
+    before = Usd.Stage.Open(str(src))
+    after = Usd.Stage.Open(str(tmp_path / "out" / "rig.usda"))
+    for frame in (1.0, 5.0, 7.5, 10.0):
+        t = Usd.TimeCode(frame)
+        want = emitted_down(before.GetPrimAtPath("/World/ScaleRig/Disk"), t)
+        got = emitted_down(after.GetPrimAtPath("/World/ScaleRig/Disk"), t)
+        # (between frames the multiplier is interpolated: 7.5 within half a frame's change)
+        assert got == pytest.approx(want, rel=1e-4 if frame.is_integer() else 0.02), frame
+    for look in ("small", "big"):
+        for s in (before, after):
+            s.GetPrimAtPath("/World/SizeRig").GetVariantSet("size").SetVariantSelection(look)
+        t = Usd.TimeCode.Default()
+        want = emitted_down(before.GetPrimAtPath("/World/SizeRig/Disk"), t)
+        assert emitted_down(after.GetPrimAtPath("/World/SizeRig/Disk"), t) == pytest.approx(
+            want, rel=1e-4), look

@@ -151,39 +151,56 @@ def _factor(prim: Any, light_type: str, normalize: bool, time: Any = None) -> fl
     return None
 
 
+_MOST_FRAMES = 10_000
+"""Most frames an animated emitter area is sampled at (one a frame between its keys)."""
+
+
 def _times(prim: Any, light_type: str) -> list[float]:
-    """The stage times at which the light's emitted candela may change: every time any of
+    """The stage times at which the light's multiplier is authored: every time any of
     :data:`_TIMED` is authored at; with inputs:normalize off anywhere, its sizes' and the
-    transforms' (its own and its ancestors') too."""
+    transforms' (its own and its ancestors') too, and then every frame between their first
+    and last key (up to :data:`_MOST_FRAMES`): the area is a product of interpolated sizes
+    and scales, which a multiplier interpolated between two keys is not (1.28x at the middle
+    frame of a scale keyed from 1 to 3). Intensity and colour enter linearly (exact between
+    keys); exposure and colour temperature the processor reads itself."""
     from pxr import UsdGeom
 
     times: set[float] = set()
+    area_times: set[float] = set()
     names = list(_TIMED)
     normalize = prim.GetAttribute("inputs:normalize") or prim.GetAttribute("normalize")
     values = [normalize.Get(), *(normalize.Get(t) for t in normalize.GetTimeSamples())] \
         if normalize else [False]
     if not all(bool(v) for v in values):
-        names += _SIZE.get(light_type, ())
+        for name in _SIZE.get(light_type, ()):
+            attr = prim.GetAttribute(name)
+            if attr:
+                area_times.update(attr.GetTimeSamples())
         p = prim
         while p and not p.IsPseudoRoot():
             xf = UsdGeom.Xformable(p)
             if xf:
-                times.update(xf.GetTimeSamples())
+                area_times.update(xf.GetTimeSamples())
             p = p.GetParent()
     for name in names:
         attr = prim.GetAttribute(name)
         if attr:
             times.update(attr.GetTimeSamples())
-    return sorted(times)
+    if len(area_times) > 1:
+        lo, hi = math.ceil(min(area_times)), math.floor(max(area_times))
+        if hi - lo < _MOST_FRAMES:
+            area_times.update(float(f) for f in range(lo, hi + 1))
+    return sorted(times | area_times)
 
 
 def _adopts(spec: Any) -> bool:
     """A prim spec (of a variant) that sets what adopting a light reads: an IES file or any
-    UsdLux input (``inputs:`` or the older unprefixed names), or the photometric controls,
-    or a reference or payload (which may bring lights in)."""
+    UsdLux input (``inputs:`` or the older unprefixed names), the photometric controls, a
+    transform (with inputs:normalize off the emitter's world-space area follows its scale,
+    on the light or above it), or a reference or payload (which may bring lights in)."""
     names = spec.attributes.keys()
-    return any(n.startswith(("inputs:", "photometric:", "shaping:")) or n in _TIMED
-               or n in ("radius", "width", "height") for n in names) \
+    return any(n.startswith(("inputs:", "photometric:", "shaping:", "xformOp"))
+               or n in _TIMED or n in ("radius", "width", "height") for n in names) \
         or spec.hasReferences or spec.hasPayloads or str(spec.typeName).endswith("Light")
 
 
