@@ -38,6 +38,52 @@ def Xform "Lamp"
 """
 
 
+PAIR = """#usda 1.0
+(
+    defaultPrim = "Pair"
+)
+def Xform "Pair"
+{
+    def Xform "B" (
+        prepend references = @./lamp.usda@
+    )
+    {
+    }
+}
+"""
+"""A layer beside the rig that names it its own way (./lamp.usda)."""
+
+
+def rig(folder: Path) -> None:
+    """The lamp rig (lamp.usda, its spot.ies) and pair.usda beside it, in `folder`."""
+    shutil.copyfile(SPOT, write(folder / "spot.ies", ""))
+    write(folder / "lamp.usda", LAMP)
+    write(folder / "pair.usda", PAIR)
+
+
+def shot_of(path: Path, lamp: str, pair: str) -> Path:
+    """A shot naming the rig as `lamp` (/World/A) and the pair beside it as `pair`
+    (/World/P): one layer reached by two asset paths."""
+    return write(path, f"""#usda 1.0
+(
+    {META}
+)
+def Xform "World"
+{{
+    def Xform "A" (
+        prepend references = @{lamp}@
+    )
+    {{
+    }}
+    def Xform "P" (
+        prepend references = @{pair}@
+    )
+    {{
+    }}
+}}
+""")
+
+
 def write(path: Path, text: str) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
@@ -116,39 +162,9 @@ def Xform "World"
 
 
 def test_one_rig_named_by_two_paths_is_whole_in_the_package(tmp_path: Path) -> None:
-    shutil.copyfile(SPOT, write(tmp_path / "lib/rigs/lamp/spot.ies", ""))
-    write(tmp_path / "lib/rigs/lamp/lamp.usda", LAMP)
-    write(tmp_path / "lib/rigs/lamp/pair.usda", """#usda 1.0
-(
-    defaultPrim = "Pair"
-)
-def Xform "Pair"
-{
-    def Xform "B" (
-        prepend references = @./lamp.usda@
-    )
-    {
-    }
-}
-""")
-    src = write(tmp_path / "shot/shot.usda", f"""#usda 1.0
-(
-    {META}
-)
-def Xform "World"
-{{
-    def Xform "A" (
-        prepend references = @../lib/rigs/lamp/lamp.usda@
-    )
-    {{
-    }}
-    def Xform "P" (
-        prepend references = @../lib/rigs/lamp/pair.usda@
-    )
-    {{
-    }}
-}}
-""")
+    rig(tmp_path / "lib/rigs/lamp")
+    src = shot_of(tmp_path / "shot/shot.usda", "../lib/rigs/lamp/lamp.usda",
+                  "../lib/rigs/lamp/pair.usda")
     want = package_both_ways(src, tmp_path)
     assert set(want) == {"/World/A/Bulb", "/World/P/B/Bulb"}
 
@@ -160,39 +176,8 @@ def test_a_rig_by_search_path_and_by_its_own_folder(tmp_path: Path,
     hold."""
     from pxr import Ar
 
-    shutil.copyfile(SPOT, write(tmp_path / "lib/rigs/lamp/spot.ies", ""))
-    write(tmp_path / "lib/rigs/lamp/lamp.usda", LAMP)
-    write(tmp_path / "lib/rigs/lamp/pair.usda", """#usda 1.0
-(
-    defaultPrim = "Pair"
-)
-def Xform "Pair"
-{
-    def Xform "B" (
-        prepend references = @./lamp.usda@
-    )
-    {
-    }
-}
-""")
-    src = write(tmp_path / "shot/shot.usda", f"""#usda 1.0
-(
-    {META}
-)
-def Xform "World"
-{{
-    def Xform "A" (
-        prepend references = @rigs/lamp/lamp.usda@
-    )
-    {{
-    }}
-    def Xform "P" (
-        prepend references = @rigs/lamp/pair.usda@
-    )
-    {{
-    }}
-}}
-""")
+    rig(tmp_path / "lib/rigs/lamp")
+    src = shot_of(tmp_path / "shot/shot.usda", "rigs/lamp/lamp.usda", "rigs/lamp/pair.usda")
     monkeypatch.setenv("PXR_AR_DEFAULT_SEARCH_PATH", str(tmp_path / "lib"))
     Ar.DefaultResolver.SetDefaultSearchPath([str(tmp_path / "lib")])
     try:
@@ -241,39 +226,8 @@ def test_a_package_that_would_lose_prims_is_refused(tmp_path: Path,
     package is written (here the repairs are switched off on a stage they are needed for)."""
     import usdies.usd.package as package
 
-    shutil.copyfile(SPOT, write(tmp_path / "in/asset/spot.ies", ""))
-    write(tmp_path / "in/asset/lamp.usda", LAMP)
-    write(tmp_path / "in/asset/pair.usda", """#usda 1.0
-(
-    defaultPrim = "Pair"
-)
-def Xform "Pair"
-{
-    def Xform "B" (
-        prepend references = @./lamp.usda@
-    )
-    {
-    }
-}
-""")
-    src = write(tmp_path / "in/shot/shot.usda", f"""#usda 1.0
-(
-    {META}
-)
-def Xform "World"
-{{
-    def Xform "A" (
-        prepend references = @../asset/lamp.usda@
-    )
-    {{
-    }}
-    def Xform "P" (
-        prepend references = @../asset/pair.usda@
-    )
-    {{
-    }}
-}}
-""")
+    rig(tmp_path / "in/asset")
+    src = shot_of(tmp_path / "in/shot/shot.usda", "../asset/lamp.usda", "../asset/pair.usda")
     assert process_stage(str(src), str(tmp_path / "out")).ok
     monkeypatch.setattr(package, "_repair_localised", lambda *args: None)
     pkg = tmp_path / "p.usdz"
