@@ -273,3 +273,38 @@ def test_a_stage_that_was_not_processed_is_refused(tmp_path: Path,
         assert "1 photometric light(s) carry no baked results (/Lamp/Bulb)" in err
         assert "package the output of usdies process" in err
     assert not (tmp_path / "p.usdz").exists()
+
+
+def test_a_plain_ies_light_left_unshaped_in_a_baked_package_is_said(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A UsdLux light shaped by an IES file but no photometric light: the baked package
+    leaves its IES out (profiles are); the package is made, with a warning naming it."""
+    rig(tmp_path / "asset")
+    src = write(tmp_path / "shot.usda", f"""#usda 1.0
+(
+    {META}
+)
+def Xform "World"
+{{
+    def Xform "A" (
+        prepend references = @./asset/lamp.usda@
+    )
+    {{
+    }}
+    def SphereLight "Plain" (
+        prepend apiSchemas = ["ShapingAPI"]
+    )
+    {{
+        asset inputs:shaping:ies:file = @./asset/spot.ies@
+    }}
+}}
+""")
+    assert process_stage(str(src), str(tmp_path / "out")).ok
+    assert main(["package", str(tmp_path / "out" / "shot.usda"), "-o",
+                 str(tmp_path / "p.usdz")]) == 0
+    err = capsys.readouterr().err
+    assert "warning:" in err and "1 UsdLux light(s) shaped by an IES file" in err
+    assert "(/World/Plain) lose it in the baked package" in err
+    assert main(["package", str(tmp_path / "out" / "shot.usda"), "-o",
+                 str(tmp_path / "q.usdz"), "--with-profiles"]) == 0
+    assert "warning:" not in capsys.readouterr().err

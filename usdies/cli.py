@@ -308,10 +308,12 @@ def _cmd_package(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from .usd.package import package
 
     try:
-        package(args.stage, args.output, profiles=args.with_profiles)
+        notes = package(args.stage, args.output, profiles=args.with_profiles)
     except Exception as exc:
         print(f"error: {exc}", file=err)
         return 1
+    for note in notes:
+        print(f"warning: {args.stage}: {note}", file=err)
     print(f"{args.stage} -> {args.output}", file=out)
     return 0
 

@@ -49,8 +49,9 @@ PROFILE_SUFFIXES = tuple(sorted({s for f in FORMATS.values() for s in f.suffixes
 """File endings of photometric profiles (those USD's file-extension validator refuses)."""
 
 
-def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
-    """Write `output` (.usdz) holding `stage_path` and what it depends on, atomically.
+def package(stage_path: str, output: str, *, profiles: bool = False) -> list[str]:
+    """Write `output` (.usdz) holding `stage_path` and what it depends on, atomically; the
+    warnings about it (what a consumer of the package will miss), one line each.
 
     The stage's layers, value clips and the assets that go in are checked first (each a
     regular file: :func:`~.layers.open_layers`, UsdUtils.ComputeAllDependencies). Without
@@ -90,13 +91,18 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
     except UsdiesError as exc:
         raise UsdiesError(f"{stage_path}: cannot package the stage: {exc}") from None
 
-    unprocessed = _unprocessed(source)
+    unprocessed, plain = _lights(source)
     if unprocessed:
         more = f" and {len(unprocessed) - 3} more" if len(unprocessed) > 3 else ""
         raise UsdiesError(f"{stage_path}: cannot package the stage: {len(unprocessed)} "
                           f"photometric light(s) carry no baked results "
                           f"({', '.join(unprocessed[:3])}{more}); package the output of "
                           "usdies process (its lights that failed say why in its report)")
+    notes = [] if profiles or not plain else [
+        f"{len(plain)} UsdLux light(s) shaped by an IES file and not photometric lights "
+        f"({', '.join(plain[:3])}{' and more' if len(plain) > 3 else ''}) lose it in the "
+        "baked package, which leaves profiles out: they emit unshaped there (adopt them "
+        "with usdies adopt and process them, or package --with-profiles)"]
     want = _prims(source)
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     inlined = _inlined_tilts([split_package(str(a))[0] for a in assets]) if profiles else {}
@@ -136,6 +142,7 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> None:
             _check_package(want, tmp, stage_path)
             publish(tmp, output)
     del held
+    return notes
 
 
 def _arcs(layer: Any) -> list[tuple[Any, str, int]]:
@@ -406,22 +413,28 @@ def _prims(path: str) -> dict[str, str]:
     return {str(p.GetPath()): str(p.GetTypeName()) for p in stage.TraverseAll()}
 
 
-def _unprocessed(path: str) -> list[str]:
-    """The photometric lights of the stage at `path` (instance proxies included) that carry
-    no baked results: a stage that was not processed, or whose lights failed."""
-    from pxr import Usd
+def _lights(path: str) -> tuple[list[str], list[str]]:
+    """Of the stage at `path` (instance proxies included): the photometric lights that carry
+    no baked results (a stage that was not processed, or whose lights failed), and the plain
+    UsdLux lights (no PhotometricLightAPI) shaped by an IES file."""
+    from pxr import Usd, UsdLux
 
     from .schema import API_NAME, BAKED
 
     stage = Usd.Stage.Open(path, Usd.Stage.LoadAll)
-    out = []
+    unprocessed, plain = [], []
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(
             Usd.PrimAllPrimsPredicate)):
         if prim.HasAPI(API_NAME):
             attr = prim.GetAttribute(BAKED["intensity"])
             if not attr or not attr.HasAuthoredValue():
-                out.append(str(prim.GetPath()))
-    return out
+                unprocessed.append(str(prim.GetPath()))
+        elif prim.HasAPI(UsdLux.LightAPI):
+            ies = prim.GetAttribute("inputs:shaping:ies:file")
+            value = ies.Get() if ies else None
+            if value is not None and value.path:
+                plain.append(str(prim.GetPath()))
+    return unprocessed, plain
 
 
 def _check_package(want: dict[str, str], usdz: str, stage_path: str) -> None:
