@@ -131,24 +131,19 @@ def _world_area_scale(prim: Any, time: Any) -> float:
 
 def _factor(prim: Any, light_type: str, normalize: bool, time: Any = None) -> float | None:
     """Candela per unit of intensity x 2^exposure x Y x file candela (on the axis); with
-    inputs:normalize off the emitter's area in world space (its transform's scale applied)."""
-    if light_type == "SphereLight":
-        if normalize:
-            return 0.25
-        r = float(_get(prim, ("inputs:radius", "radius"), 0.5, time))
-        return math.pi * r * r * _world_area_scale(prim, time)
-    if light_type == "DiskLight":
-        if normalize:
-            return 1.0
-        r = float(_get(prim, ("inputs:radius", "radius"), 0.5, time))
-        return math.pi * r * r * _world_area_scale(prim, time)
+    inputs:normalize off the emitter's area in world space (its transform's scale applied).
+    None for a light type without one."""
+    if light_type not in _SIZE:
+        return None
+    if normalize:
+        return 0.25 if light_type == "SphereLight" else 1.0
     if light_type == "RectLight":
-        if normalize:
-            return 1.0
-        w = float(_get(prim, ("inputs:width", "width"), 1.0, time))
-        h = float(_get(prim, ("inputs:height", "height"), 1.0, time))
-        return w * h * _world_area_scale(prim, time)
-    return None
+        area = float(_get(prim, ("inputs:width", "width"), 1.0, time)) \
+            * float(_get(prim, ("inputs:height", "height"), 1.0, time))
+    else:   # a sphere's or a disk's projected area
+        r = float(_get(prim, ("inputs:radius", "radius"), 0.5, time))
+        area = math.pi * r * r
+    return area * _world_area_scale(prim, time)
 
 
 _MOST_FRAMES = 10_000
@@ -167,7 +162,6 @@ def _times(prim: Any, light_type: str) -> list[float]:
 
     times: set[float] = set()
     area_times: set[float] = set()
-    names = list(_TIMED)
     normalize = prim.GetAttribute("inputs:normalize") or prim.GetAttribute("normalize")
     values = [normalize.Get(), *(normalize.Get(t) for t in normalize.GetTimeSamples())] \
         if normalize else [False]
@@ -182,7 +176,7 @@ def _times(prim: Any, light_type: str) -> list[float]:
             if xf:
                 area_times.update(xf.GetTimeSamples())
             p = p.GetParent()
-    for name in names:
+    for name in _TIMED:
         attr = prim.GetAttribute(name)
         if attr:
             times.update(attr.GetTimeSamples())

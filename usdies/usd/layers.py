@@ -162,16 +162,21 @@ def evaluated(expression: str, variables: dict[str, Any]) -> str:
 
 def authors_clips(layer: Any) -> bool:
     """True when `layer` authors value clips (``clips`` metadata on any prim spec, variants
-    included); a text layer without the word "clip" in its bytes authors none."""
+    included)."""
+    return _may_author_clips(layer) and next(_clip_specs(layer.pseudoRoot), None) is not None
+
+
+def _may_author_clips(layer: Any) -> bool:
+    """False for a text layer on disk whose bytes do not hold the word "clip" (looked for in
+    C, where walking its prims costs microseconds each): it authors no value clips."""
     path = layer.realPath
     if path and path.endswith(".usda") and "[" not in layer.identifier:
         try:
-            with open(path, "rb") as f:
-                if b"clip" not in f.read():
-                    return False
+            with open(path, "rb") as f:   # a regular file: checked before Sdf opened it
+                return b"clip" in f.read()
         except OSError:
             return False
-    return next(_clip_specs(layer.pseudoRoot), None) is not None
+    return True
 
 
 def _clip_assets(layer: Any, variables: dict[str, Any]) -> list[str]:
@@ -179,14 +184,8 @@ def _clip_assets(layer: Any, variables: dict[str, Any]) -> list[str]:
     template (a template with its ``#`` frame digits, as authored). A text layer that does not
     hold the word "clip" authors none (looked for in its bytes, in C); any other is walked
     prim by prim."""
-    path = layer.realPath
-    if path and path.endswith(".usda") and "[" not in layer.identifier:
-        try:
-            with open(path, "rb") as f:   # a regular file: checked before Sdf opened it
-                if b"clip" not in f.read():
-                    return []
-        except OSError:
-            return []
+    if not _may_author_clips(layer):
+        return []
     out: list[str] = []
     for spec in _clip_specs(layer.pseudoRoot):
         for clip_set in dict(spec.GetInfo("clips")).values():

@@ -38,7 +38,7 @@ from .._atomic import publish, temporary_beside
 from ..errors import UsdiesError
 from ..formats import FORMATS, format_for_path
 from ..formats.ies import inline_tilt
-from .assets import split_package
+from .assets import relative_asset, split_package
 from .schema import ensure_registered
 
 __all__ = ["PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package", "mark_utf8_names", "package"]
@@ -91,7 +91,9 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> list[str
     except UsdiesError as exc:
         raise UsdiesError(f"{stage_path}: cannot package the stage: {exc}") from None
 
-    unprocessed, plain = _lights(source)
+    stage = _open(source)   # (once: its prims and its lights)
+    want, (unprocessed, plain) = _prims(stage), _lights(stage)
+    del stage
     if unprocessed:
         more = f" and {len(unprocessed) - 3} more" if len(unprocessed) > 3 else ""
         raise UsdiesError(f"{stage_path}: cannot package the stage: {len(unprocessed)} "
@@ -103,7 +105,6 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> list[str
         f"({', '.join(plain[:3])}{' and more' if len(plain) > 3 else ''}) lose it in the "
         "baked package, which leaves profiles out: they emit unshaped there (adopt them "
         "with usdies adopt and process them, or package --with-profiles)"]
-    want = _prims(source)
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     inlined = _inlined_tilts([split_package(str(a))[0] for a in assets]) if profiles else {}
     # localised into a folder, changed there, and the folder zipped as it is (re-packaging
@@ -207,8 +208,6 @@ def _repair_localised(source: str, folder: str, root_name: str) -> None:
       and the input naming one asset) is written once, under one name, and the other name
       points nowhere. Such an arc is pointed at the copy that was written.
     """
-    import posixpath
-
     from pxr import Sdf
 
     def local(layer_path: str, asset: str) -> str | None:
@@ -286,9 +285,7 @@ def _repair_localised(source: str, folder: str, root_name: str) -> None:
         l_layer = Sdf.Layer.FindOrOpen(l_path)
         if copy is None or l_layer is None:
             continue   # no copy of it at all: the check after packaging says so
-        rel = posixpath.relpath(copy.replace(os.sep, "/"),
-                                os.path.dirname(l_path).replace(os.sep, "/"))
-        _set_arc_path(l_layer, l_arc, rel if rel.startswith("../") else f"./{rel}")
+        _set_arc_path(l_layer, l_arc, relative_asset(copy, os.path.dirname(l_path)))
         mended[l_path] = l_layer
     for l_layer in mended.values():
         l_layer.Save()
@@ -310,8 +307,6 @@ def _repair_asset_values(o_layer: Any, l_layer: Any, l_path: str,
     """Point each asset value of the localised `l_layer` that names a file the folder does not
     hold at the copy of the file its original in `o_layer` names (found by content: `copies`
     maps a real path to the copy of it in the folder). True when something changed."""
-    import posixpath
-
     from pxr import Ar, Sdf
 
     def fixed(o_value: Any, l_value: Any) -> Any:
@@ -324,9 +319,7 @@ def _repair_asset_values(o_layer: Any, l_layer: Any, l_path: str,
         copy = copies(resolved) if resolved else None
         if copy is None:
             return l_value
-        rel = posixpath.relpath(copy.replace(os.sep, "/"),
-                                os.path.dirname(l_path).replace(os.sep, "/"))
-        return Sdf.AssetPath(rel if rel.startswith("../") else f"./{rel}")
+        return Sdf.AssetPath(relative_asset(copy, os.path.dirname(l_path)))
 
     dirty = False
     for path in _property_paths(l_layer):
@@ -349,9 +342,9 @@ def _repair_asset_values(o_layer: Any, l_layer: Any, l_path: str,
 
 def _empty_profile_paths(folder: str) -> None:
     """Empty every asset path that names a profile in the localised layers of `folder` (the
-    default and every time sample of each asset attribute): what a baked package promises,
-    whatever UsdUtils' processing callback saw (a layer reached by two asset paths is written
-    once, and its copy kept the profile path the callback emptied in the other)."""
+    default and every time sample of each asset attribute): what a baked package promises.
+    (The localisation runs without a processing callback, which cannot leave them out: with
+    one, USD edits the layers of a referenced .usdz, and raises.)"""
     from pxr import Sdf
 
     def emptied(value: Any) -> Any:
@@ -405,23 +398,26 @@ def _key(layer: Any) -> str:
     return os.path.realpath(layer.realPath) if layer.realPath else str(layer.identifier)
 
 
-def _prims(path: str) -> dict[str, str]:
-    """Every prim of the stage at `path` (payloads loaded), by path: its type name."""
+def _open(path: str) -> Any:
+    """The stage at `path`, every payload loaded."""
     from pxr import Usd
 
-    stage = Usd.Stage.Open(path, Usd.Stage.LoadAll)
+    return Usd.Stage.Open(path, Usd.Stage.LoadAll)
+
+
+def _prims(stage: Any) -> dict[str, str]:
+    """Every prim of `stage` by path: its type name."""
     return {str(p.GetPath()): str(p.GetTypeName()) for p in stage.TraverseAll()}
 
 
-def _lights(path: str) -> tuple[list[str], list[str]]:
-    """Of the stage at `path` (instance proxies included): the photometric lights that carry
-    no baked results (a stage that was not processed, or whose lights failed), and the plain
-    UsdLux lights (no PhotometricLightAPI) shaped by an IES file."""
+def _lights(stage: Any) -> tuple[list[str], list[str]]:
+    """Of `stage` (instance proxies included): the photometric lights that carry no baked
+    results (a stage that was not processed, or whose lights failed), and the plain UsdLux
+    lights (no PhotometricLightAPI) shaped by an IES file."""
     from pxr import Usd, UsdLux
 
     from .schema import API_NAME, BAKED
 
-    stage = Usd.Stage.Open(path, Usd.Stage.LoadAll)
     unprocessed, plain = [], []
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(
             Usd.PrimAllPrimsPredicate)):
@@ -444,7 +440,7 @@ def _check_package(want: dict[str, str], usdz: str, stage_path: str) -> None:
     above do not cover is said, rather than a package that lost part of the stage."""
     from pxr import Sdf, UsdUtils
 
-    got = _prims(usdz)
+    got = _prims(_open(usdz))
     lost = sorted(p for p in want if got.get(p) != want[p])
     if lost:
         more = f" and {len(lost) - 5} more" if len(lost) > 5 else ""

@@ -23,25 +23,24 @@ from .schema import API_NAME
 __all__ = ["Selection", "light_variant_sets", "variant_path", "walk_variants"]
 
 
-def _spec_has_lights(spec: Any, matters: Callable[[Any], bool] | None = None) -> bool:
-    """A prim spec (of a variant) whose subtree may hold or change a photometric light (with
-    `matters`: holds a spec for which it is true)."""
+def _photometric(spec: Any) -> bool:
+    """A prim spec that holds or may change a photometric light: PhotometricLightAPI, a
+    ``photometric:`` attribute, or a reference or payload (which may bring lights in)."""
+    api = spec.GetInfo("apiSchemas") if spec.HasInfo("apiSchemas") else None
+    if api is not None and API_NAME in list(api.GetAddedOrExplicitItems()):
+        return True
+    if any(name.startswith("photometric:") for name in spec.attributes.keys()):  # noqa: SIM118
+        return True
+    return bool(spec.hasReferences or spec.hasPayloads)
+
+
+def _spec_has_lights(spec: Any, matters: Callable[[Any], bool] = _photometric) -> bool:
+    """A prim spec (of a variant) whose subtree, variants included, holds a spec for which
+    `matters` is true (by default: may hold or change a photometric light)."""
     stack = [spec]
     while stack:
         s = stack.pop()
-        if matters is not None:
-            if matters(s):
-                return True
-            for vs in s.variantSets.values():
-                stack.extend(v.primSpec for v in vs.variants.values())
-            stack.extend(s.nameChildren.values())
-            continue
-        api = s.GetInfo("apiSchemas") if s.HasInfo("apiSchemas") else None
-        if api is not None and API_NAME in list(api.GetAddedOrExplicitItems()):
-            return True
-        if any(name.startswith("photometric:") for name in s.attributes.keys()):  # noqa: SIM118
-            return True
-        if s.hasReferences or s.hasPayloads:
+        if matters(s):
             return True
         for vs in s.variantSets.values():
             stack.extend(v.primSpec for v in vs.variants.values())
@@ -49,8 +48,7 @@ def _spec_has_lights(spec: Any, matters: Callable[[Any], bool] | None = None) ->
     return False
 
 
-def light_variant_sets(prim: Any,
-                       matters: Callable[[Any], bool] | None = None) -> list[str]:
+def light_variant_sets(prim: Any, matters: Callable[[Any], bool] = _photometric) -> list[str]:
     """The names of `prim`'s variant sets whose variants may hold photometric lights (with
     `matters`, those with a spec in their variants' subtrees for which it is true)."""
     if not prim.HasVariantSets():
