@@ -10,17 +10,18 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from typing import Any, NamedTuple
 
 from .._version import __version__
 from ..errors import UsdiesError
 from . import schema as F
+from . import values as V
 from .assets import unresolved_hint
 
-__all__ = ["CONTROL_ATTRIBUTES", "NO_PROFILE_TYPES", "SHAPING_NEUTRAL", "LightError",
-           "LightSettings", "check_controls", "color_space_of", "control_times", "inputs_hash",
-           "read_light", "read_timeline", "stage_is_animated"]
+__all__ = ["CONTROL_ATTRIBUTES", "EXPOSURE_LIMIT", "NO_PROFILE_TYPES", "SHAPING_NEUTRAL",
+           "LightError", "LightSettings", "check_controls", "color_space_of", "control_times",
+           "inputs_hash", "read_light", "read_timeline", "stage_is_animated",
+           "unreadable_light"]
 
 CONTROL_ATTRIBUTES = (F.FILE, F.MODE, F.DESIRED_FLUX, F.MULTIPLIER, F.TILT, "inputs:exposure",
                       "inputs:color", "inputs:enableColorTemperature", "inputs:colorTemperature")
@@ -30,6 +31,10 @@ time it is authored at (the bake settings are read at the default time)."""
 NO_PROFILE_TYPES = ("DistantLight", "DomeLight", "DomeLight_1", "PortalLight")
 """Light types a photometric profile means nothing on: they have no position to measure
 candela from (a distant light is a direction, a dome an environment)."""
+
+EXPOSURE_LIMIT = 126.0
+"""inputs:exposure is accepted from -126 to 126 stops: renderers compute 2^exposure in 32-bit
+floats, which hold it up to 2^127 (normal numbers from 2^-126)."""
 
 SHAPING_NEUTRAL = {
     "inputs:shaping:cone:angle": 180.0,
@@ -164,7 +169,10 @@ def light_values(prim: Any, time: float | None = None, *, timed: bool = True
     file_attr = attrs.pop(names.index(F.FILE)) if F.FILE in names else None
     if file_attr is not None:
         names.remove(F.FILE)
-    values = dict(zip(names, map(Usd.Attribute.Get, attrs), strict=True))
+    try:
+        values = dict(zip(names, map(Usd.Attribute.Get, attrs), strict=True))
+    except Exception:   # one value USD cannot read: each one alone, that one marked
+        values = {name: V.get(a) for name, a in zip(names, attrs, strict=True)}
     code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
     if file_attr is not None:
         values[F.FILE] = _file_value(file_attr, code, timed)
@@ -175,7 +183,7 @@ def light_values(prim: Any, time: float | None = None, *, timed: bool = True
             attr = prim.GetAttribute(name)
             if attr and (name in values or attr.GetNumTimeSamples()):
                 values[name] = _file_value(attr, code, timed) if name == F.FILE else \
-                    attr.Get(code)
+                    V.get(attr, code)
     return values
 
 
@@ -189,7 +197,7 @@ def _file_value(attr: Any, code: Any, timed: bool) -> Any:
     from pxr import Sdf
 
     if timed and (attr.GetNumTimeSamples() or attr.ValueMightBeTimeVarying()):
-        return attr.Get(code)
+        return V.get(attr, code)
     for spec in attr.GetPropertyStack(code):
         if spec.HasDefaultValue():
             raw = spec.default
@@ -197,7 +205,7 @@ def _file_value(attr: Any, code: Any, timed: bool) -> Any:
                     and not raw.path.startswith("`"):
                 return Sdf.AssetPath(raw.path, spec.layer.ComputeAbsolutePath(raw.path))
             break
-    return attr.Get(code)
+    return V.get(attr, code)
 
 
 def settings_of(prim: Any, values: dict[str, Any]) -> LightSettings:
@@ -218,9 +226,9 @@ def read_timeline(prim: Any, memo: dict[Any, LightSettings] | None = None
     animated = [(name, a) for name, a in attrs if a and a.GetNumTimeSamples()]
     if not animated:
         return read_light(prim, timed=False), (), ()
-    values = {a.GetName(): a.Get() for a in prim.GetAuthoredAttributes()}
+    values = {a.GetName(): V.get(a) for a in prim.GetAuthoredAttributes()}
     for name, a in animated:    # at the default time, as read_light reads it
-        values[name] = a.Get()
+        values[name] = V.get(a)
     space = _color_space(prim, values)
     default = _settings(prim, values, space)
     times = sorted({t for _n, a in animated for t in a.GetTimeSamples()})
@@ -228,7 +236,7 @@ def read_timeline(prim: Any, memo: dict[Any, LightSettings] | None = None
     samples = []
     for t in times:
         code = Usd.TimeCode(t)
-        now = tuple(a.Get(code) for _n, a in animated)
+        now = tuple(V.get(a, code) for _n, a in animated)
         key = (default, space, tuple(n for n, _a in animated), now)
         s = memo.get(key)
         if s is None:
@@ -241,9 +249,8 @@ def read_timeline(prim: Any, memo: dict[Any, LightSettings] | None = None
 
 def _color_space(prim: Any, values: dict[str, Any]) -> str:
     """The colour space the light's colour is in (UsdLux's default where it cannot matter)."""
-    c = values.get("inputs:color")
-    if (c is not None and tuple(c) != (1.0, 1.0, 1.0)) \
-            or values.get("inputs:enableColorTemperature") \
+    if V.color([], "inputs:color", values.get("inputs:color")) != (1.0, 1.0, 1.0) \
+            or values.get("inputs:enableColorTemperature") is True \
             or prim.GetAttribute("inputs:color").GetNumTimeSamples():
         # (white has luminance 1 in every scene-linear space)
         return color_space_of(prim)
@@ -270,91 +277,68 @@ def color_space_of(prim: Any) -> str:
     return str(name) or "lin_rec709_scene"
 
 
-def _number(problems: list[str], name: str, value: Any, default: float, *,
-            minimum: float | None = None, above: float | None = None) -> float:
-    """A control's number, or `default` with a problem recorded: a wrong type (a string, an
-    array, a bool) or a value that is not finite or out of its range."""
-    if value is None:
-        return default
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        problems.append(f"{name} is {_describe(value)}; expected a number")
-        return default
-    v = float(value)
-    if not math.isfinite(v):
-        problems.append(f"{name} is {v}; expected a finite number")
-        return default
-    if minimum is not None and v < minimum:
-        problems.append(f"{name} is {v:g}; expected a number >= {minimum:g}")
-        return default
-    if above is not None and not v > above:
-        problems.append(f"{name} is {v:g}; expected a number > {above:g}")
-        return default
-    return v
-
-
-def _describe(value: Any) -> str:
-    text = repr(value)
-    return f"{type(value).__name__} {text[:60]}{'...' if len(text) > 60 else ''}"
-
-
 def _settings(prim: Any, values: dict[str, Any], space: str) -> LightSettings:
     """Settings from attribute values (name -> value; missing: the schema's fallback). A value
     of the wrong type or out of range becomes a problem of the settings (check_controls
     raises it for the light), never an exception that would lose the stage's other lights."""
-    from pxr import Sdf, UsdLux
+    from pxr import UsdLux
+
+    from .interop import COLOUR_SPACES
 
     problems: list[str] = []
-
-    def get(name: str, default: Any) -> Any:
-        v = values.get(name)
-        return default if v is None else v
-
-    asset = get(F.FILE, None)
-    if asset is not None and not isinstance(asset, Sdf.AssetPath):
-        problems.append(f"{F.FILE} is {_describe(asset)}; expected an asset path (@...@)")
-        asset = None
+    asset = V.asset(problems, F.FILE, values.get(F.FILE))
     file = asset.path if asset is not None and asset.path else None
     resolved = asset.resolvedPath if asset is not None and asset.resolvedPath else None
-    c = get("inputs:color", None)
-    try:
-        color = (1.0, 1.0, 1.0) if c is None else (float(c[0]), float(c[1]), float(c[2]))
-        if not all(math.isfinite(x) and x >= 0 for x in color):
-            problems.append(f"inputs:color is {color}; expected three finite numbers >= 0")
-            color = (1.0, 1.0, 1.0)
-    except (TypeError, ValueError, IndexError):
-        problems.append(f"inputs:color is {_describe(c)}; expected a colour (three numbers)")
-        color = (1.0, 1.0, 1.0)
-    desired_raw = get(F.DESIRED_FLUX, None)
-    desired = None if desired_raw is None else _number(problems, F.DESIRED_FLUX, desired_raw,
-                                                       0.0, minimum=0.0)
-    mode, layout = get(F.MODE, F.DEFAULT_MODE), get(F.BAKE_LAYOUT, F.DEFAULT_LAYOUT)
-    for name, token in ((F.MODE, mode), (F.BAKE_LAYOUT, layout)):
-        if not isinstance(token, str):
-            problems.append(f"{name} is {_describe(token)}; expected a token")
+    color = V.color(problems, "inputs:color", values.get("inputs:color"))
+    enable = V.flag(problems, "inputs:enableColorTemperature",
+                    values.get("inputs:enableColorTemperature"), False)
+    if space not in COLOUR_SPACES and (color != (1.0, 1.0, 1.0) or enable):
+        problems.append(f"inputs:color is in colour space {space!r}, which usdies cannot "
+                        f"weigh; expected one of {', '.join(COLOUR_SPACES)}")
+    desired_raw = values.get(F.DESIRED_FLUX)
+    desired = None if desired_raw is None else V.number(problems, F.DESIRED_FLUX, desired_raw,
+                                                        0.0, minimum=0.0, unit=" of lumens")
+    mode = V.token(problems, F.MODE, values.get(F.MODE), F.DEFAULT_MODE)
+    layout = V.token(problems, F.BAKE_LAYOUT, values.get(F.BAKE_LAYOUT), F.DEFAULT_LAYOUT)
     shaping = []
     for name, neutral in SHAPING_NEUTRAL.items():
+        # neutralised whatever they hold: only a number that shapes is worth a warning
         v = values.get(name)
         if isinstance(v, (int, float)) and not isinstance(v, bool) and float(v) != neutral \
                 and not (name.endswith("cone:angle") and float(v) >= 180.0):
             shaping.append((name, float(v)))
-    enable = get("inputs:enableColorTemperature", False)
     return LightSettings(
         prim_type=str(prim.GetTypeName()), is_light=bool(prim.HasAPI(UsdLux.LightAPI)),
-        file=file, resolved=resolved, mode=str(mode), desired_flux=desired,
-        multiplier=_number(problems, F.MULTIPLIER, values.get(F.MULTIPLIER),
-                           F.DEFAULT_MULTIPLIER, minimum=0.0),
-        tilt=_number(problems, F.TILT, values.get(F.TILT), F.DEFAULT_TILT),
-        layout=str(layout),
-        tolerance=_number(problems, F.BAKE_TOLERANCE, values.get(F.BAKE_TOLERANCE),
-                          F.DEFAULT_TOLERANCE, above=0.0),
+        file=file, resolved=resolved, mode=mode, desired_flux=desired,
+        multiplier=V.number(problems, F.MULTIPLIER, values.get(F.MULTIPLIER),
+                            F.DEFAULT_MULTIPLIER, minimum=0.0),
+        tilt=V.number(problems, F.TILT, values.get(F.TILT), F.DEFAULT_TILT,
+                      unit=" of degrees"),
+        layout=layout,
+        tolerance=V.number(problems, F.BAKE_TOLERANCE, values.get(F.BAKE_TOLERANCE),
+                           F.DEFAULT_TOLERANCE, above=0.0),
         color=color,
-        exposure=_number(problems, "inputs:exposure", values.get("inputs:exposure"), 0.0,
-                         minimum=-1000.0),
+        exposure=V.number(problems, "inputs:exposure", values.get("inputs:exposure"), 0.0,
+                          minimum=-EXPOSURE_LIMIT, maximum=EXPOSURE_LIMIT, unit=" of stops"),
         color_space=space, shaping=tuple(shaping),
-        color_temperature=_number(problems, "inputs:colorTemperature",
-                                  values.get("inputs:colorTemperature"), 6500.0, above=0.0)
-        if enable is True else None,
+        color_temperature=V.number(problems, "inputs:colorTemperature",
+                                   values.get("inputs:colorTemperature"), 6500.0, above=0.0,
+                                   maximum=1e6, unit=" of kelvin")
+        if enable else None,
         problems=tuple(problems))
+
+
+def unreadable_light(prim: Any, reason: str) -> LightSettings:
+    """The settings of a light whose controls could not be read at all (`reason`: what
+    happened): check_controls fails it, and it alone."""
+    from pxr import UsdLux
+
+    return LightSettings(
+        prim_type=str(prim.GetTypeName()), is_light=bool(prim.HasAPI(UsdLux.LightAPI)),
+        file=None, resolved=None, mode=F.DEFAULT_MODE, desired_flux=None,
+        multiplier=F.DEFAULT_MULTIPLIER, tilt=F.DEFAULT_TILT, layout=F.DEFAULT_LAYOUT,
+        tolerance=F.DEFAULT_TOLERANCE, color=(1.0, 1.0, 1.0), exposure=0.0,
+        color_space="lin_rec709_scene", problems=(reason,))
 
 
 def check_controls(s: LightSettings) -> None:

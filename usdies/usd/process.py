@@ -39,6 +39,7 @@ from .controls import (
     read_light,
     read_timeline,
     stage_is_animated,
+    unreadable_light,
 )
 from .instances import InstanceRef, instance_ref, wrapper_name
 from .interop import DEFAULT_TARGET, TARGETS
@@ -296,6 +297,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
                     shas[s] = _bake(s, store)
                 except LightError as exc:
                     shas[s] = exc
+                except Exception as exc:   # a bug: it costs this light, not the stage
+                    shas[s] = internal_error(exc, s.file)
     # pass 2: results per distinct controls, then per distinct timeline, then per light
     computed: dict[LightSettings, LightResult | LightError] = {}
     for s, sha in shas.items():
@@ -307,6 +310,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
                                          strict=strict)
         except LightError as exc:
             computed[s] = exc
+        except Exception as exc:
+            computed[s] = internal_error(exc, s.file)
     timelines: dict[LightKey, Timeline | LightError] = {}
     lights: list[tuple[str, Timeline, tuple[str, ...]]] = []
     distinct: set[tuple[str, str, float]] = set()
@@ -317,7 +322,10 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
             tick(stage_path, "computing", done, total)
         path, key = rec.spec_path, rec.key
         if key not in timelines:
-            timelines[key] = _timeline(key, computed)
+            try:
+                timelines[key] = _timeline(key, computed)
+            except Exception as exc:
+                timelines[key] = internal_error(exc, key.default.file)
         timeline = timelines[key]
         if isinstance(timeline, LightError):
             report.lights.append(LightReport(path, key.default.file or _first_file(key),
@@ -492,9 +500,30 @@ def _is_light(prim: Any) -> bool:
     return bool(prim.HasAPI(API_NAME) or prim.HasAttribute(FILE))
 
 
+def internal_error(exc: Exception, file: str | None) -> LightError:
+    """What a light gets when processing it raised where nothing should: a bug of usdies,
+    named with its exception, that costs this light and not the stage's others."""
+    return LightError(f"internal error: {type(exc).__name__}: {exc} (a bug in usdies; the "
+                      "light is left unprocessed)", file)
+
+
 def _record(prim: Any, selections: tuple[Selection, ...], timed: bool,
             memo: dict[Any, LightSettings],
             arcs: dict[str, InstanceRef | None]) -> LightRecord:
+    """The light's record (see :func:`_read`): one that cannot be read at all (a bug) fails
+    that light alone."""
+    try:
+        return _read(prim, selections, timed, memo, arcs)
+    except Exception as exc:
+        reason = internal_error(exc, None).reason
+        return LightRecord(variant_path(str(prim.GetPath()), selections),
+                           LightKey(unreadable_light(prim, f"reading its controls: {reason}"),
+                                    (), ()), 0, ())
+
+
+def _read(prim: Any, selections: tuple[Selection, ...], timed: bool,
+          memo: dict[Any, LightSettings],
+          arcs: dict[str, InstanceRef | None]) -> LightRecord:
     if not timed:   # a stage without a single time sample: the default time is all there is
         key = LightKey(read_light(prim, timed=False), (), ())
         intensity = None

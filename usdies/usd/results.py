@@ -17,8 +17,9 @@ from ..profile import Severity
 from .assets import relative_asset
 from .controls import LightError, LightSettings, inputs_hash
 from .interop import Target, renderer_intensity
-from .schema import BAKED
+from .schema import BAKED, DESIRED_FLUX, MULTIPLIER
 from .store import TextureStore
+from .values import fits_float
 
 __all__ = ["LightResult", "Timeline", "compute_result"]
 
@@ -141,10 +142,10 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
         mult = float(s.desired_flux) / flux  # type: ignore[arg-type]
     else:
         mult = s.multiplier
-    import math
-
-    if not all(math.isfinite(x) for x in (max_int, flux, mult, max_int * mult)):
-        raise LightError(f"the results overflow (multiplier {mult:g} x {max_int:g} cd); "
+    source = (f"{DESIRED_FLUX} {s.desired_flux:g} lm over {flux:g} lm" if s.mode == "mask"
+              else f"{MULTIPLIER} {mult:g}")
+    if not fits_float(max_int, flux, mult, max_int * mult):
+        raise LightError(f"the results overflow a 32-bit float ({source} x {max_int:g} cd); "
                          "nothing non-finite is authored", s.file)
     folder = os.path.dirname(override_layer)
     try:
@@ -157,6 +158,14 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
                                 desired_flux=s.desired_flux, flux=rfile.flux,
                                 projected=rfile.projected, exposure=s.exposure,
                                 color=s.emitted_color(), space=s.color_space)
+    declared = lamp_flux(profile)
+    if not fits_float(usdlux):
+        raise LightError(f"the results overflow a 32-bit float (inputs:intensity {usdlux:g} "
+                         f"for {source} at inputs:exposure {s.exposure:g}); nothing "
+                         "non-finite is authored", s.file)
+    if not fits_float(declared):
+        raise LightError(f"the profile's declared lamp flux {declared:g} lm overflows a "
+                         "32-bit float; nothing non-finite is authored", s.file)
     warnings = [f"profile {s.file}: {d}" for d in profile.diagnostics   # (a TILT file's
                 if d.severity is not Severity.INFO]                        # included)
     warnings += claims
@@ -176,7 +185,7 @@ def compute_result(s: LightSettings, sha: str, store: TextureStore, outdir: str,
     return LightResult(
         texture="./" + os.path.relpath(result.path, folder).replace(os.sep, "/"),
         layout=result.layout, max_intensity=max_int, integrated_flux=flux,
-        declared_flux=lamp_flux(profile), multiplier=mult, intensity=max_int * mult,
+        declared_flux=declared, multiplier=mult, intensity=max_int * mult,
         texture_error=result.error, inputs_hash=inputs_hash(sha, s, target.name),
         target=target.name, profile_sha256=sha,
         store_path=os.path.relpath(result.path, outdir),

@@ -1,0 +1,240 @@
+"""Reliability, third pass: every value a DCC can author is a per-light answer (never the
+stage's end), and a bug in one light costs that light alone. Each stage is built with plain
+Sdf, as a DCC writes it: wrong types, non-finite, huge and odd values, on defaults and on time
+samples, beside clean lights whose results must be those of a clean stage."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+from pxr import Gf, Sdf
+
+from usdies.usd import process as P
+from usdies.usd import schema as S
+from usdies.usd.process import process_stage
+
+ROOT = Path(__file__).resolve().parent.parent
+SPOT = ROOT / "stages" / "profiles" / "gallery_spot_15.ies"
+vt = Sdf.ValueTypeNames
+
+Value = tuple[Any, Any]   # (Sdf type, value)
+
+
+def build(path: Path, lights: dict[str, dict[str, Any]]) -> Path:
+    """A stage of sphere lights name -> {attr: (Sdf type, default) or (Sdf type, {time:
+    value})}; photometric:file is the spot beside the stage unless given."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    (path.parent / "profiles").mkdir(exist_ok=True)
+    shutil.copyfile(SPOT, path.parent / "profiles" / "spot.ies")
+    layer = Sdf.Layer.CreateNew(str(path))
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+    layer.defaultPrim = "World"
+    for name, attrs in lights.items():
+        spec = Sdf.PrimSpec(world, name, Sdf.SpecifierDef, attrs.pop("type", "SphereLight"))
+        spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["PhotometricLightAPI"]))
+        attrs.setdefault(S.FILE, (vt.Asset, Sdf.AssetPath("./profiles/spot.ies")))
+        for attr, (type_name, value) in attrs.items():
+            a = Sdf.AttributeSpec(spec, attr, type_name)
+            if isinstance(value, dict):
+                for t, v in value.items():
+                    layer.SetTimeSample(a.path, t, v)
+            else:
+                a.default = value
+    layer.Save()
+    return path
+
+
+CLEAN = {"Clean0": {}, "Clean1": {S.MULTIPLIER: (vt.Float, 2.0)},
+         "Clean2": {S.MODE: (vt.Token, "mask"), S.DESIRED_FLUX: (vt.Float, 900.0)}}
+
+# (attribute, Sdf type, value, what the message must say); each is one light's one bad value
+BAD: list[tuple[str, Any, Any, str]] = [
+    ("inputs:exposure", vt.Float, 2000.0, "expected a number of stops from -126 to 126"),
+    ("inputs:exposure", vt.Float, -2000.0, "expected a number of stops from -126 to 126"),
+    ("inputs:exposure", vt.Double, math.inf, "expected a finite number"),
+    ("inputs:exposure", vt.Float, math.nan, "expected a finite number"),
+    ("inputs:exposure", vt.Bool, True, "expected a number"),
+    ("inputs:exposure", vt.Color3f, Gf.Vec3f(1, 1, 1), "expected a number"),
+    ("inputs:exposure", vt.Asset, Sdf.AssetPath("x"), "expected a number"),
+    ("inputs:exposure", vt.String, "2", "expected a number"),
+    ("inputs:exposure", vt.FloatArray, [1.0], "expected a number"),
+    ("inputs:color", vt.Float, 1.0, "expected a colour"),
+    ("inputs:color", vt.Int, 1, "expected a colour"),
+    ("inputs:color", vt.Bool, True, "expected a colour"),
+    ("inputs:color", vt.Asset, Sdf.AssetPath("white"), "expected a colour"),
+    ("inputs:color", vt.String, "123", "expected a colour"),
+    ("inputs:color", vt.Float3Array, [Gf.Vec3f(1, 1, 1)], "expected a colour"),
+    ("inputs:color", vt.Float2, Gf.Vec2f(1, 1), "expected a colour"),
+    ("inputs:color", vt.Float4, Gf.Vec4f(1, 1, 1, 1), "expected a colour"),
+    ("inputs:color", vt.Color3f, Gf.Vec3f(math.nan, 1, 1), "expected three finite numbers"),
+    ("inputs:color", vt.Color3f, Gf.Vec3f(-1, 1, 1), "expected three finite numbers >= 0"),
+    ("inputs:color", vt.Color3d, Gf.Vec3d(1e300, 1, 1), "expected three finite numbers"),
+    ("inputs:enableColorTemperature", vt.Float, 1.0, "expected a bool"),
+    ("inputs:enableColorTemperature", vt.Int, 1, "expected a bool"),
+    ("inputs:enableColorTemperature", vt.String, "true", "expected a bool"),
+    ("inputs:colorTemperature", vt.Float, 1e30, "expected a number of kelvin"),
+    ("inputs:colorTemperature", vt.Float, -3000.0, "expected a number of kelvin > 0"),
+    ("inputs:colorTemperature", vt.Color3f, Gf.Vec3f(1, 1, 1), "expected a number"),
+    (S.MULTIPLIER, vt.Bool, True, "expected a number"),
+    (S.MULTIPLIER, vt.Double, 1e300, "overflow"),
+    (S.MULTIPLIER, vt.Float, -1.0, "expected a number >= 0"),
+    (S.MULTIPLIER, vt.Asset, Sdf.AssetPath("2"), "expected a number"),
+    (S.MULTIPLIER, vt.Color3f, Gf.Vec3f(2, 2, 2), "expected a number"),
+    (S.TILT, vt.Float, math.inf, "expected a finite number"),
+    (S.TILT, vt.String, "10", "expected a number"),
+    (S.MODE, vt.Int, 1, "expected a token"),
+    (S.MODE, vt.Asset, Sdf.AssetPath("mask"), "expected a token"),
+    (S.MODE, vt.Token, "Mask", "must be one of"),
+    (S.BAKE_LAYOUT, vt.Bool, False, "expected a token"),
+    (S.BAKE_TOLERANCE, vt.Float, 0.0, "expected a number > 0"),
+    (S.BAKE_TOLERANCE, vt.Half, math.inf, "expected a finite number"),
+    (S.FILE, vt.String, "./profiles/spot.ies", "expected an asset path"),
+    (S.FILE, vt.Token, "spot", "expected an asset path"),
+    (S.FILE, vt.AssetArray, [Sdf.AssetPath("./profiles/spot.ies")], "expected an asset path"),
+]
+
+
+# odd but right: (attribute, Sdf type, value, the multiplier it comes to)
+FINE: list[tuple[str, Any, Any, float]] = [
+    (S.MULTIPLIER, vt.Int64, 2**62, 2.0**62),
+    (S.MULTIPLIER, vt.Half, 65504.0, 65504.0),
+    (S.MULTIPLIER, vt.Int, 3, 3.0),
+    (S.MULTIPLIER, vt.UInt, 0, 0.0),
+    (S.MULTIPLIER, vt.Double, -0.0, 0.0),
+    ("inputs:exposure", vt.Int, 3, 1.0),
+    ("inputs:exposure", vt.Half, -14.0, 1.0),
+    ("inputs:colorTemperature", vt.Int, 3000, 1.0),  # (not enabled: not read)
+]
+
+
+def _bad_lights() -> dict[str, dict[str, Any]]:
+    lights: dict[str, dict[str, Any]] = {}
+    for k, (attr, type_name, value, _why) in enumerate(BAD):
+        extra: dict[str, Any] = {}
+        if attr == "inputs:colorTemperature":
+            extra["inputs:enableColorTemperature"] = (vt.Bool, True)
+        if attr == S.MODE and value == "Mask":
+            extra[S.DESIRED_FLUX] = (vt.Float, 900.0)
+        lights[f"Bad{k}"] = {attr: (type_name, value), **extra}
+    for k, (attr, type_name, value, _m) in enumerate(FINE):
+        lights[f"Odd{k}"] = {attr: (type_name, value)}
+    return lights
+
+
+def _finite_everywhere(layer_path: Path) -> list[str]:
+    """Every non-finite number authored in a layer (defaults and time samples)."""
+    layer = Sdf.Layer.FindOrOpen(str(layer_path))
+    bad: list[str] = []
+
+    def numbers(v: Any) -> list[float]:
+        if isinstance(v, bool):
+            return []
+        if isinstance(v, (int, float)):
+            return [float(v)]
+        if hasattr(v, "__len__") and not isinstance(v, str):
+            return [x for item in v for x in numbers(item)]
+        return []
+
+    def visit(path: Sdf.Path) -> None:
+        if not path.IsPropertyPath():
+            return
+        spec = layer.GetAttributeAtPath(path)
+        if spec is None:
+            return
+        values = [spec.default] if spec.HasDefaultValue() else []
+        values += [layer.QueryTimeSample(path, t) for t in layer.ListTimeSamplesForPath(path)]
+        bad.extend(f"{path}: {v}" for v in values if not all(map(math.isfinite, numbers(v))))
+
+    layer.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return bad
+
+
+def test_every_odd_value_is_an_error_of_its_light_alone(tmp_path: Path) -> None:
+    """42 lights, each with one kind of bad value (the stage used to end at the first with
+    `internal error: OverflowError` or `TypeError: 'float' object is not iterable`)."""
+    clean = process_stage(str(build(tmp_path / "clean" / "s.usda", dict(CLEAN))),
+                          str(tmp_path / "clean" / "out"))
+    assert clean.ok
+    mixed = build(tmp_path / "mixed" / "s.usda", {**_bad_lights(), **CLEAN})
+    r = process_stage(str(mixed), str(tmp_path / "mixed" / "out"))
+    assert r.error is None and r.output is not None
+    got = {lr.path: lr for lr in r.lights}
+    assert len(got) == len(BAD) + len(FINE) + len(CLEAN)
+    for lr in clean.lights:   # the clean lights, as in a stage without the bad ones
+        assert (got[lr.path].status, got[lr.path].intensity, got[lr.path].texture) == \
+            ("baked", lr.intensity, lr.texture)
+    for k, (attr, _type, value, why) in enumerate(BAD):
+        lr = got[f"/World/Bad{k}"]
+        assert lr.status == "error", (attr, value, lr)
+        assert lr.message.startswith(f"/World/Bad{k}"), lr.message
+        assert attr in lr.message and why in lr.message, (why, lr.message)
+        assert "internal error" not in lr.message
+    one = got["/World/Clean0"].intensity
+    for k, (attr, _type, value, multiplier) in enumerate(FINE):
+        lr = got[f"/World/Odd{k}"]
+        assert (lr.status, lr.intensity) == ("baked", pytest.approx(one * multiplier)), \
+            (attr, value, lr)
+    assert _finite_everywhere(tmp_path / "mixed" / "out" / "s.photometric.usda") == []
+    json.dumps(r.to_json(), allow_nan=False)
+
+
+def test_a_bad_time_sample_is_an_error_naming_its_time(tmp_path: Path) -> None:
+    src = build(tmp_path / "s.usda", {
+        "Flash": {"inputs:exposure": (vt.Float, {0: 0.0, 10: 500.0, 20: 1.0})},
+        "Fine": {"inputs:exposure": (vt.Float, {0: 0.0, 10: 2.0})}})
+    got = {lr.path: lr for lr in process_stage(str(src), str(tmp_path / "out")).lights}
+    assert got["/World/Fine"].status == "baked" and got["/World/Fine"].samples == 2
+    message = got["/World/Flash"].message
+    assert got["/World/Flash"].status == "error"
+    assert "at time 10" in message and "inputs:exposure is 500" in message
+
+
+def test_results_past_a_32_bit_float_are_refused_not_authored_as_inf(tmp_path: Path) -> None:
+    """photometric:baked:* and inputs:intensity are `float` attributes: a multiplier of 1e35
+    gives a finite double that USD would write as inf."""
+    src = build(tmp_path / "s.usda", {
+        "Huge": {S.MULTIPLIER: (vt.Double, 1e35)},
+        "Dim": {"inputs:exposure": (vt.Float, -126.0), S.MULTIPLIER: (vt.Float, 1e3)},
+        "Ok": {"inputs:exposure": (vt.Float, 126.0)}})
+    got = {lr.path: lr for lr in process_stage(str(src), str(tmp_path / "out")).lights}
+    for name in ("Huge", "Dim"):
+        assert got[f"/World/{name}"].status == "error"
+        assert "the results overflow" in got[f"/World/{name}"].message
+    assert got["/World/Ok"].status == "baked"
+    assert _finite_everywhere(tmp_path / "out" / "s.photometric.usda") == []
+
+
+@pytest.mark.parametrize("where", ["reading", "baking", "computing"])
+def test_a_bug_in_one_light_fails_that_light_not_the_stage(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, where: str) -> None:
+    """An internal error anywhere in a light's processing names the light and the exception;
+    the stage's other lights are processed as if it were not there."""
+    def boom(*_a: Any, **_k: Any) -> Any:
+        raise ZeroDivisionError("planted")
+
+    def unlucky(real: Any, light: Any) -> Any:
+        def call(*a: Any, **k: Any) -> Any:
+            return boom() if light(*a) else real(*a, **k)
+        return call
+
+    if where == "reading":
+        monkeypatch.setattr(P, "_read", unlucky(P._read, lambda prim, *_: prim.GetName() == "B"))
+    elif where == "baking":
+        monkeypatch.setattr(P, "_bake", unlucky(P._bake, lambda s, *_: s.multiplier == 7.0))
+    else:
+        monkeypatch.setattr(P, "compute_result",
+                            unlucky(P.compute_result, lambda s, *_: s.multiplier == 7.0))
+    src = build(tmp_path / "s.usda", {"A": {}, "B": {S.MULTIPLIER: (vt.Float, 7.0)},
+                                      "C": {S.MULTIPLIER: (vt.Float, 2.0)}})
+    r = process_stage(str(src), str(tmp_path / "out"))
+    assert r.error is None
+    got = {lr.path: lr for lr in r.lights}
+    assert [got[f"/World/{n}"].status for n in "ABC"] == ["baked", "error", "baked"]
+    assert got["/World/B"].message.startswith("/World/B")
+    assert "internal error: ZeroDivisionError: planted" in got["/World/B"].message
+    assert got["/World/C"].intensity == pytest.approx(2 * got["/World/A"].intensity)
