@@ -40,6 +40,7 @@ __all__ = [
     "load_source",
     "normalise",
     "quick_candela",
+    "real_path",
 ]
 
 MAX_FILE_BYTES = 64 * 1024 * 1024
@@ -102,10 +103,38 @@ def load_source(source: SourceLike) -> Source:
     return Source(data, path)
 
 
+RACE_RETRIES = 16
+"""How many times :func:`real_path` resolves a path whose symlinks change as it resolves them
+before it gives up (each try takes some microseconds; a swap caught in one is rare)."""
+
+
+def real_path(path: str) -> str:
+    """``os.path.realpath(path)``, steady while a symlink on the way is swapped (a library
+    being republished: a symlink put over a file with ``os.replace``, and a file back over
+    it). Python before 3.13 looks at each part with lstat, then reads a symlink with
+    readlink: a part replaced in between by a file makes readlink raise
+    ``OSError(EINVAL)``, one removed ``FileNotFoundError``, where the path itself is fine.
+    Resolved again, up to :data:`RACE_RETRIES` times.
+
+    Raises:
+        UsdiesError: naming the path, when every try met a change."""
+    for _ in range(RACE_RETRIES):
+        try:
+            return os.path.realpath(path)
+        except OSError as exc:
+            reason = exc.strerror or str(exc)
+    raise UsdiesError(f"{path}: its symlinks changed while they were resolved ({reason}), "
+                      f"{RACE_RETRIES} times in a row; it is being replaced: try again once "
+                      "it is done")
+
+
 def opened_path(fd: int, path: str, st: os.stat_result) -> str:
     """The real path of the file descriptor `fd` holds (opened from `path`): from the
     kernel where it says (Linux /proc, macOS F_GETPATH), else `path`'s real path when it is
-    still that same file (device and inode), else a path no root contains."""
+    still that same file (device and inode), else a path no root contains.
+
+    Raises:
+        UsdiesError: `path` kept changing as it was resolved (see :func:`real_path`)."""
     proc = f"/proc/self/fd/{fd}"
     if os.path.islink(proc):
         return os.readlink(proc)
@@ -118,7 +147,7 @@ def opened_path(fd: int, path: str, st: os.stat_result) -> str:
             return os.fsdecode(raw.split(b"\0", 1)[0])
     except (ImportError, OSError):
         pass
-    real = os.path.realpath(path)
+    real = real_path(path)
     try:
         now = os.stat(real)
     except OSError:
@@ -134,32 +163,28 @@ def _read_path(path: str) -> bytes:
     refuses that many).
 
     Looked at with stat before it is opened, so that a FIFO or a device is refused without
-    blocking on it; read with bare file-descriptor calls asking for the size stat gave (plus
-    one, then until the end: a file that grew since is read whole, up to the limit). Asking
-    for the limit instead had each read of a small file allocate (and give back) 64 MiB; the
-    buffered file object added its own fixed costs: a file of a few KB took 20 microseconds to
-    read instead of 3."""
+    opening it; opened without blocking and looked at again through the descriptor (a symlink
+    to a FIFO swapped in between the stat and the open blocked the read for good); read with
+    bare file-descriptor calls asking for the size fstat gave (plus one, then until the end:
+    a file that grew since is read whole, up to the limit). Asking for the limit instead had
+    each read of a small file allocate (and give back) 64 MiB; the buffered file object added
+    its own fixed costs: a file of a few KB took 20 microseconds to read instead of 3."""
     try:
         st = os.stat(path)
     except FileNotFoundError:
         raise UsdiesError(f"{path}: no such file") from None
     except OSError as exc:  # symlink loops, permissions on a parent, name too long
         raise UsdiesError(f"{path}: cannot be read ({exc.strerror or exc})") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise UsdiesError(f"{path}: is a directory, expected a photometric file")
-    if not stat.S_ISREG(st.st_mode):
-        raise UsdiesError(f"{path}: is not a regular file (a FIFO, socket or device)")
-    if st.st_size > MAX_FILE_BYTES:
-        raise LimitError(
-            f"file is {st.st_size} bytes, larger than the limit of "
-            f"{MAX_FILE_BYTES // (1024 * 1024)} MiB",
-            path=path, code="file-too-large",
-        )
+    _check_regular(path, st)
     try:
-        fd = os.open(path, _OPEN_FLAGS)
+        fd = os.open(path, _OPEN_FLAGS | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise UsdiesError(f"{path}: no such file (it was removed as it was opened)") from None
     except OSError as exc:
         raise UsdiesError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     try:
+        st = os.fstat(fd)
+        _check_regular(path, st)   # what was opened, which may not be what stat saw
         parts: list[bytes] = []
         total = 0
         ask = st.st_size + 1
@@ -175,6 +200,20 @@ def _read_path(path: str) -> bytes:
     finally:
         os.close(fd)
     return parts[0] if len(parts) == 1 else b"".join(parts)
+
+
+def _check_regular(path: str, st: os.stat_result) -> None:
+    """Raise unless `st` is that of a regular file no larger than the limit."""
+    if stat.S_ISDIR(st.st_mode):
+        raise UsdiesError(f"{path}: is a directory, expected a photometric file")
+    if not stat.S_ISREG(st.st_mode):
+        raise UsdiesError(f"{path}: is not a regular file (a FIFO, socket or device)")
+    if st.st_size > MAX_FILE_BYTES:
+        raise LimitError(
+            f"file is {st.st_size} bytes, larger than the limit of "
+            f"{MAX_FILE_BYTES // (1024 * 1024)} MiB",
+            path=path, code="file-too-large",
+        )
 
 
 MAX_DIAGNOSTICS_PER_CODE = 100
@@ -935,7 +974,7 @@ def read_beside(path: str, folder: str) -> bytes | None:
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_FILE_BYTES or \
-                os.path.dirname(opened_path(fd, path, st)) != os.path.realpath(folder):
+                os.path.dirname(opened_path(fd, path, st)) != real_path(folder):
             return None
         parts: list[bytes] = []
         total = 0
@@ -946,7 +985,7 @@ def read_beside(path: str, folder: str) -> bytes | None:
             parts.append(chunk)
             total += len(chunk)
         return b"".join(parts) if total <= MAX_FILE_BYTES else None
-    except OSError:
+    except (OSError, UsdiesError):
         return None
     finally:
         os.close(fd)

@@ -206,7 +206,14 @@ def _is_uri(path: str) -> bool:
 
 
 def _inside(path: str, roots: tuple[str, ...]) -> bool:
-    real = os.path.realpath(path)
+    """Whether the real path of `path` lies in one of `roots` (real paths).
+
+    Raises:
+        UsdiesError: `path` kept changing as it was resolved (see
+            :func:`usdies.formats._common.real_path`)."""
+    from ..formats._common import real_path
+
+    real = real_path(path)
     return any(os.path.commonpath([real, r]) == r for r in roots)
 
 
