@@ -2,7 +2,9 @@
 
 Each stage has a camera, a few meshes with display colours, and lights marked with
 PhotometricLightAPI that use the profiles in stages/profiles/ (written by
-stages/generate_profiles.py). Y is up, one unit is one metre.
+stages/generate_profiles.py). Y is up, one unit is one metre. The meshes carry extents and
+normals, so that the stages pass the validators studios run (usdchecker, NVIDIA's Omniverse
+Asset Validator: tests/test_studio_validators.py).
 
     .venv/bin/python stages/generate_stages.py      # rewrites stages/*.usda
 """
@@ -48,13 +50,26 @@ def quad(stage: Usd.Stage, path: str, corners: list[tuple[float, float, float]],
     mesh(stage, path, corners, [(0, 1, 2, 3)], colour)
 
 
+def face_normal(pts: list[tuple[float, float, float]], face: tuple[int, ...]) -> Gf.Vec3f:
+    """A planar face's unit normal, the side its corners turn counter-clockwise from (USD's
+    rightHanded orientation): the normal the renderers take from each triangle's edges."""
+    a, b, c = (Gf.Vec3d(*pts[i]) for i in face[:3])
+    return Gf.Vec3f(Gf.Cross(b - a, c - a).GetNormalized())
+
+
 def mesh(stage: Usd.Stage, path: str, pts: list[tuple[float, float, float]],
          faces: list[tuple[int, ...]], colour: tuple[float, float, float]) -> None:
+    """A polygon mesh with what studio validators ask of one (usdchecker, the Omniverse Asset
+    Validator): an extent, and normals since it is not subdivided (one a face, flat shaded)."""
     m = UsdGeom.Mesh.Define(stage, path)
-    m.CreatePointsAttr([Gf.Vec3f(*p) for p in pts])
+    points = [Gf.Vec3f(*p) for p in pts]
+    m.CreatePointsAttr(points)
     m.CreateFaceVertexCountsAttr([len(f) for f in faces])
     m.CreateFaceVertexIndicesAttr([i for f in faces for i in f])
     m.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    m.CreateNormalsAttr([face_normal(pts, f) for f in faces])
+    m.SetNormalsInterpolation(UsdGeom.Tokens.uniform)
+    m.CreateExtentAttr(UsdGeom.PointBased.ComputeExtent(points))
     m.CreateDisplayColorAttr([Gf.Vec3f(*colour)])
 
 
