@@ -7,6 +7,7 @@ allowed roots of :func:`allowed_roots` and the reader's size limit first.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 import stat
@@ -17,8 +18,9 @@ from ..formats import format_for_path, read_profile
 from ..profile import PhotometricProfile
 
 __all__ = ["CONFIG_FILE", "CONFIG_VARIABLE", "HOW_TO_ALLOW", "ROOTS_VARIABLE", "allowed_roots",
-           "configured_roots", "parse_profile", "profile_format", "read_asset", "relative_asset",
-           "split_package", "unresolved_hint"]
+           "configured_roots", "parse_profile", "profile_format", "profile_sha256", "read_asset",
+           "relative_asset", "split_package", "tilt_companion", "tilt_file_name",
+           "unresolved_hint"]
 
 _PACKAGE_RE = re.compile(r"^(?P<outer>.+?)\[(?P<inner>.+)\]$")
 
@@ -72,6 +74,72 @@ def parse_profile(data: bytes, resolved: str) -> PhotometricProfile:
         profile = read_profile(source, format=profile_format(resolved))
     return profile if profile.source_path is not None else replace(profile,
                                                                    source_path=resolved)
+
+
+_TILT_LINE = re.compile(rb"^[ \t]*TILT[ \t]*=([^\r\n]*)", re.IGNORECASE | re.MULTILINE)
+
+
+def tilt_file_name(data: bytes, resolved: str) -> str | None:
+    """The name a profile read from `resolved` gives by ``TILT=<file>``, when
+    :func:`parse_profile` looks such a file up (a file on disk, not inside a package), else
+    None (TILT=NONE or INCLUDE, no TILT line). The TILT line is the first line of the
+    normalised bytes that starts with ``TILT=``, as the IES reader finds it (a file whose
+    reader stops before it, at numeric data, only costs a key that names a companion it does
+    not use)."""
+    from ..formats._common import Source, decode_line, normalise
+
+    if split_package(resolved)[1] is not None or _is_uri(resolved):
+        return None
+    try:
+        text = normalise(Source(data, resolved), resolved, False)[0]
+    except UsdiesError:   # (not UTF-16 after all: the reader refuses it)
+        return None
+    m = _TILT_LINE.search(text)
+    if m is None:
+        return None
+    name = decode_line(m.group(1).strip()).strip()
+    return None if name.upper() in ("NONE", "INCLUDE") else name
+
+
+def tilt_companion(data: bytes, resolved: str) -> bytes | None:
+    """The bytes of the TILT=<file> companion that :func:`parse_profile` reads for the
+    profile `data` read from `resolved`, or None when it reads none (no
+    :func:`tilt_file_name`, a companion not found beside it or not a regular file there: the
+    reader then ignores the tilt). Looked up as the IES reader looks it up
+    (:func:`usdies.formats.ies.tilt_file` beside the file, then read only if the file opened
+    lies there).
+
+    Raises:
+        UsdiesError: the companion changed as it was looked up (a symlink swapped over it:
+            Python 3.11's realpath then raises EINVAL)."""
+    from ..formats._common import read_beside
+    from ..formats.ies import tilt_file
+
+    name = tilt_file_name(data, resolved)
+    if name is None:
+        return None
+    folder = os.path.dirname(os.path.abspath(resolved))
+    try:
+        path = tilt_file(folder, name)[0]
+    except OSError as exc:
+        raise UsdiesError(f"{resolved}: its TILT file {name} changed while it was looked up "
+                          f"in {folder} ({exc.strerror or exc}); try again once it is "
+                          "done") from None
+    return None if path is None else read_beside(path, folder)
+
+
+def profile_sha256(data: bytes, resolved: str) -> str:
+    """The key of what a profile read from `resolved` reads to: the hex sha256 of its bytes,
+    and of its TILT=<file> companion's when it reads one (:func:`tilt_companion`), so that
+    two equal files beside different tilt files, or a tilt file edited alone, key different
+    textures, renderer files and inputs hashes. A profile without a companion keys by its
+    bytes alone, as before."""
+    sha = hashlib.sha256(data).hexdigest()
+    companion = tilt_companion(data, resolved)
+    if companion is None:
+        return sha
+    return hashlib.sha256(f"{sha}|tilt|{hashlib.sha256(companion).hexdigest()}".encode()) \
+        .hexdigest()
 
 
 def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:

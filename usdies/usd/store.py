@@ -1,10 +1,11 @@
 """The content-addressed texture store: each distinct profile and bake settings baked once.
 
-Textures live in ``<output>/textures/`` named by a hash of the profile's bytes, the bake
-settings and the usdies version, so equal inputs map to one file whatever the light, the stage
-or the run, and several runs sharing one output folder write the same bytes. A texture already
-in the store is reused when its metadata say it is a complete usdies bake of the same profile;
-anything else is baked again (atomically replacing it).
+Textures live in ``<output>/textures/`` named by a hash of the profile's bytes (and of its
+TILT=<file> companion's), the bake settings and the usdies version, so equal inputs map to
+one file whatever the light, the stage or the run, and several runs sharing one output folder
+write the same bytes. A texture already in the store is reused when its metadata say it is a
+complete usdies bake of the same profile; anything else is baked again (atomically replacing
+it).
 """
 
 from __future__ import annotations
@@ -22,13 +23,14 @@ from ..errors import UsdiesError
 from ..formats import write_ies
 from ..photometry import luminous_flux, projected_flux
 from ..profile import PhotometricProfile
-from .assets import check_roots, parse_profile, read_asset
+from .assets import check_roots, parse_profile, profile_sha256, read_asset
 from .interop import Target, renderer_profile
 
 __all__ = ["RendererFile", "TextureStore", "prepare_output"]
 
 BakeKey = tuple[str, str, float]
-"""(profile sha256, layout, tolerance): what a texture is baked from."""
+"""(profile key, layout, tolerance): what a texture is baked from (the key: see
+:meth:`TextureStore.profile_bytes`)."""
 
 
 @dataclass(frozen=True)
@@ -61,13 +63,16 @@ class TextureStore:
         self._renderer: dict[tuple[str, float, str], RendererFile] = {}
 
     def profile_bytes(self, resolved: str) -> tuple[bytes, str]:
-        """A resolved profile's bytes and their sha256 (read once per process), each time
-        checked against the current stage's allowed roots: read for one stage, a file outside
-        the next stage's folders is refused there all the same (a run's order, its workers and
-        its shards must not decide what a stage may read)."""
+        """A resolved profile's bytes and its key (read once per process): the sha256 of its
+        bytes and of its TILT=<file> companion's (:func:`~.assets.profile_sha256`; keyed by
+        its own bytes alone, two equal files beside different tilt files shared one bake and
+        one renderer file). Each time checked against the current stage's allowed roots:
+        read for one stage, a file outside the next stage's folders is refused there all the
+        same (a run's order, its workers and its shards must not decide what a stage may
+        read)."""
         if resolved not in self._profiles:
             data = read_asset(resolved, self.roots)
-            self._profiles[resolved] = (data, hashlib.sha256(data).hexdigest())
+            self._profiles[resolved] = (data, profile_sha256(data, resolved))
         else:
             check_roots(resolved, self.roots)
         return self._profiles[resolved]
@@ -100,7 +105,7 @@ class TextureStore:
     def renderer_file(self, sha: str, profile: PhotometricProfile, tilt: float,
                       target: Target) -> RendererFile:
         """The renderer-facing profile of a parsed profile at a tilt for a target, written
-        once into the store (``<hash>.ies``, named by the profile's bytes, the tilt, the target
+        once into the store (``<hash>.ies``, named by the profile's key, the tilt, the target
         and the usdies version; a file already there is complete: writes are atomic)."""
         key = (sha, tilt, target.name)
         if key not in self._renderer:
