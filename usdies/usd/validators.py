@@ -192,8 +192,9 @@ share few profiles, so each is read, hashed and parsed once per change, not once
 
 
 def _profile_facts(resolved: str) -> tuple[str | None, str | None]:
-    """(sha256 of the profile's bytes or None, the reader's error or None); once per
-    resolved path during a validate_stage run."""
+    """(the profile's key or None, the reader's error or None): the key the store gives the
+    results (:func:`~.assets.profile_sha256`: its bytes' sha256, and its TILT=<file>
+    companion's); once per resolved path during a validate_stage run."""
     if _RUN is not None and resolved in _RUN.profiles:
         return _RUN.profiles[resolved]
     facts = _read_profile_facts(resolved)
@@ -203,10 +204,9 @@ def _profile_facts(resolved: str) -> tuple[str | None, str | None]:
 
 
 def _read_profile_facts(resolved: str) -> tuple[str | None, str | None]:
-    import hashlib
     import os
 
-    from .assets import split_package
+    from .assets import profile_sha256, split_package, tilt_file_name
 
     try:
         st = os.stat(split_package(resolved)[0])
@@ -217,15 +217,19 @@ def _read_profile_facts(resolved: str) -> tuple[str | None, str | None]:
         return _FACTS[key]
     try:
         data = read_asset(resolved)
+        sha = profile_sha256(data, resolved)
     except UsdiesError as exc:
         facts: tuple[str | None, str | None] = (None, str(exc))
+        data = b""
     else:
         try:
             parse_profile(data, resolved)
-            facts = (hashlib.sha256(data).hexdigest(), None)
+            facts = (sha, None)
         except UsdiesError as exc:
-            facts = (hashlib.sha256(data).hexdigest(), str(exc))
-    if key is not None:
+            facts = (sha, str(exc))
+    # kept by the profile's own stat, which an edit of its TILT file alone does not change:
+    # a profile naming one is read again each run
+    if key is not None and tilt_file_name(data, resolved) is None:
         if len(_FACTS) > 4096:
             _FACTS.clear()
         _FACTS[key] = facts
