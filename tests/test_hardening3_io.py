@@ -216,3 +216,97 @@ def test_a_stage_whose_profile_is_republished_never_ends_with_an_internal_error(
             stop(swapper)
     assert internal == [], internal[:3]
     assert lights["baked"] > 0 and lights["error"] > 0, lights
+
+
+# -- 2. a TILT=<file> companion's bytes are part of the store's key ----------------------------
+def tilted_pair(shot: Path) -> tuple[Path, Path]:
+    """Two equal profiles naming TILT=lamp.tlt, in shot/a and shot/b, beside tilt files whose
+    factor at 0 degrees is 1 and 0.5."""
+    text = (PROFILES / "gallery_spot_15.ies").read_bytes().replace(b"TILT=NONE",
+                                                                    b"TILT=lamp.tlt")
+    pair = []
+    for folder, factor in (("a", "1"), ("b", "0.5")):
+        (shot / folder).mkdir(parents=True)
+        (shot / folder / "spot.ies").write_bytes(text)
+        (shot / folder / "lamp.tlt").write_text(f"1\n3\n0 45 90\n{factor} 0.8 0.5\n")
+        pair.append(shot / folder / "spot.ies")
+    return pair[0], pair[1]
+
+
+def test_equal_profiles_beside_different_tilt_files_get_their_own_results(
+        tmp_path: Path) -> None:
+    """Keyed by the profile's bytes alone, the second of two equal files shared the first's
+    parsed profile in the store (its tilt factors): its light got the first's intensity and
+    renderer file, and the two renderer files were one name."""
+    import usdies
+    from usdies.usd.interop import DEFAULT_TARGET, TARGETS, renderer_profile
+    from usdies.usd.process import process_stage
+
+    a, b = tilted_pair(tmp_path / "shot")
+    assert a.read_bytes() == b.read_bytes()
+    reference = {p: usdies.read_profile(p) for p in (a, b)}
+    assert [float(reference[p].tilt.factors[0]) for p in (a, b)] == [1.0, 0.5]  # type: ignore[union-attr]
+    stage = light_stage(tmp_path / "shot" / "shot.usda", "./a/spot.ies", lights=1)
+    layer = Sdf.Layer.FindOrOpen(str(stage))
+    spec = Sdf.PrimSpec(layer.GetPrimAtPath("/World"), "L1", Sdf.SpecifierDef, "SphereLight")
+    spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["PhotometricLightAPI"]))
+    Sdf.AttributeSpec(spec, S.FILE, vt.Asset).default = Sdf.AssetPath("./b/spot.ies")
+    layer.Save()
+    out = tmp_path / "out"
+    report = process_stage(str(stage), str(out))
+    assert report.ok, report
+    got = {lr.path: lr for lr in report.lights}
+    l0, l1 = got["/World/L0"], got["/World/L1"]
+    assert l0.intensity is not None and l1.intensity is not None
+    assert l1.intensity == pytest.approx(0.5 * l0.intensity, rel=1e-6)
+    assert report.profiles_distinct == 2
+    from pxr import Usd
+
+    result = Usd.Stage.Open(str(out / "shot.usda"))
+    files = [Path(result.GetPrimAtPath(p).GetAttribute("inputs:shaping:ies:file").Get()
+                  .resolvedPath) for p in ("/World/L0", "/World/L1")]
+    assert files[0] != files[1]   # one name, each light's file written over the other's
+    for f, p in zip(files, (a, b), strict=True):   # each the one its own profile gives
+        own = renderer_profile(reference[p], TARGETS[DEFAULT_TARGET], 0.0)
+        assert usdies.read_profile(f).candela.tolist() == own.candela.tolist()
+    hashes = [result.GetPrimAtPath(p).GetAttribute(S.BAKED["inputs_hash"]).Get()
+              for p in ("/World/L0", "/World/L1")]
+    assert hashes[0] != hashes[1]
+    # validate judges the results by the same key: current now, stale once a tilt file alone
+    # is edited (the profile's own bytes and stat unchanged)
+    from usdies.usd.validators import validate_stage
+
+    assert validate_stage(result, builtin=False) == []
+    (b.parent / "lamp.tlt").write_text("1\n3\n0 45 90\n0.25 0.8 0.5\n")
+    edited = Usd.Stage.Open(str(out / "shot.usda"))
+    found = validate_stage(edited, builtin=False)
+    assert [(e.GetName().rsplit(".", 1)[-1], str(site.GetProperty().GetPath()))
+            for e in found for site in e.GetSites()] == \
+        [("BakedResultsStale", f"/World/L1.{S.BAKED['inputs_hash']}")]
+
+
+def test_editing_a_tilt_file_alone_changes_the_profiles_key(tmp_path: Path) -> None:
+    import hashlib
+
+    from usdies.usd.assets import profile_sha256, read_asset
+    from usdies.usd.store import TextureStore
+
+    a, b = tilted_pair(tmp_path / "shot")
+    data = read_asset(str(a))
+    plain = hashlib.sha256(data).hexdigest()
+    key_a = TextureStore(str(tmp_path / "out")).profile_bytes(str(a))[1]
+    key_b = TextureStore(str(tmp_path / "out")).profile_bytes(str(b))[1]
+    assert len({plain, key_a, key_b}) == 3
+    assert profile_sha256(data, str(a)) == key_a
+    (a.parent / "lamp.tlt").write_text("1\n3\n0 45 90\n0.9 0.8 0.5\n")   # one factor edited
+    edited = TextureStore(str(tmp_path / "out")).profile_bytes(str(a))[1]
+    assert edited not in (plain, key_a, key_b)
+    (a.parent / "lamp.tlt").write_text("1\n3\n0 45 90\n0.5 0.8 0.5\n")   # now b's bytes
+    assert TextureStore(str(tmp_path / "out")).profile_bytes(str(a))[1] == key_b
+    (a.parent / "lamp.tlt").unlink()      # no companion: the reader ignores the tilt
+    assert TextureStore(str(tmp_path / "out")).profile_bytes(str(a))[1] == plain
+    # no TILT file named, or inside a package: the bytes alone, as every key was before
+    spot = (PROFILES / "gallery_spot_15.ies").read_bytes()
+    assert profile_sha256(spot, str(PROFILES / "gallery_spot_15.ies")) == \
+        hashlib.sha256(spot).hexdigest()
+    assert profile_sha256(data, f"{tmp_path}/pkg.usdz[shot/a/spot.ies]") == plain
