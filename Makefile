@@ -64,6 +64,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/accuracy_vs_speed.py
 	$(BIN)/python benchmarks/stage.py
 	$(BIN)/python benchmarks/fuzz.py
+	$(BIN)/python benchmarks/fuzz_usd.py
 
 # rewrite the example profiles and stages (both are committed)
 stages: $(STAMP)
