@@ -597,8 +597,9 @@ def test_inline_tilt_puts_a_tilt_files_records_in_the_profile(tmp_path: Path, eo
     # every other byte kept, the line ends the file's own
     assert new.startswith(rest[0]) and new.endswith(rest[1])
     e = eol.encode()
+    # the negative factor as the tilt file has it: read, it is set to 0 with the same ERROR
     assert e.join([b"[_TILTFILE] Lamp.TLT", b"TILT=INCLUDE", b"2", b"4", b"0 30 60 90",
-                   b"1 0.95 0.9 0"]) + e in new
+                   b"1 0.95 0.9 -0.1"]) + e in new
     got, want = usdies.read_profile(new, format="ies"), usdies.read_profile(prof)
     assert got.tilt is not None and want.tilt is not None
     assert (got.tilt.source, want.tilt.source) == ("include", "Lamp.TLT")

@@ -650,9 +650,14 @@ def inline_tilt(path: str) -> bytes | None:
     keywords start with an underscore: the name stays on record) and ``TILT=INCLUDE`` with
     the tilt file's records (geometry, count, angles, factors as read, each in its shortest
     exact text), in the file's line ends; every other byte stays. The copy reads to the same
-    tilt data (``Tilt.source`` is then "include") and the same candela: what a package
-    carries, since it holds no file that no asset path names and a profile read from inside
-    one has no folder to look a tilt file up in."""
+    tilt data (``Tilt.source`` is then "include"), the same candela and diagnostics of the
+    same codes: what a package carries, since it holds no file that no asset path names and
+    a profile read from inside one has no folder to look a tilt file up in.
+
+    A negative factor, which the reader sets to 0 with an ERROR, is written as the tilt file
+    has it (read from it again), so that a reader of the copy sets it to 0 with the same
+    ERROR: written as 0, the copy read without a word of it. None when the tilt file changed
+    since it was read (its factors no longer give the profile's)."""
     try:
         profile = read_ies(path)
     except UsdiesError:
@@ -664,8 +669,29 @@ def inline_tilt(path: str) -> bytes | None:
     if m is None:  # pragma: no cover - the reader found the line
         return None
     eol = b"\r\n" if data[m.end():m.end() + 2] == b"\r\n" else b"\n"
+    factors = tilt.factors
+    if any(d.code == "negative-tilt-factor" for d in profile.diagnostics):
+        folder = os.path.dirname(os.path.abspath(path))
+        try:
+            found = tilt_file(folder, tilt.source)[0]
+        except OSError:   # (being replaced as it was looked up)
+            return None
+        raw = None if found is None else read_beside(found, folder)
+        if raw is None:
+            return None
+        try:
+            toks = Tokens(normalise(Source(raw, found), found, False)[0], 0, _SEPARATORS,
+                          b" ")
+            toks.take(2)   # the geometry and the count, as the profile has them
+            values = toks.floats(2 * tilt.angles.size)
+        except (TooFewTokens, NotANumber, UsdiesError):
+            return None
+        factors = values[tilt.angles.size:]
+        if not (np.array_equal(values[:tilt.angles.size], tilt.angles)
+                and np.array_equal(np.maximum(factors, 0.0), tilt.factors)):
+            return None
     records = [str(tilt.geometry), str(tilt.angles.size),
-               " ".join(_fmt(a) for a in tilt.angles), " ".join(_fmt(f) for f in tilt.factors)]
+               " ".join(_fmt(a) for a in tilt.angles), " ".join(_fmt(f) for f in factors)]
     head = m.group(0)[:len(m.group(0)) - len(m.group(0).lstrip())]   # its indentation, if any
     lines = [b"[_TILTFILE] " + tilt.source.encode("utf-8"), head + b"TILT=INCLUDE",
              *(r.encode("ascii") for r in records)]
