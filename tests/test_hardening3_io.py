@@ -310,3 +310,40 @@ def test_editing_a_tilt_file_alone_changes_the_profiles_key(tmp_path: Path) -> N
     assert profile_sha256(spot, str(PROFILES / "gallery_spot_15.ies")) == \
         hashlib.sha256(spot).hexdigest()
     assert profile_sha256(data, f"{tmp_path}/pkg.usdz[shot/a/spot.ies]") == plain
+
+
+# -- 3. a TILT file's diagnostics survive its inlining into a package --------------------------
+@pytest.mark.parametrize("eol", ["\n", "\r\n"])
+def test_an_inlined_tilt_file_reads_to_the_same_factors_and_diagnostics(
+        tmp_path: Path, eol: str) -> None:
+    """The reader sets a negative TILT factor to 0 with an ERROR; the inlined copy was
+    written with the 0, and reading it said nothing: a package's profile hid what its tilt
+    file got wrong."""
+    import usdies
+    from usdies.formats.ies import inline_tilt
+
+    prof = tmp_path / "spot.ies"
+    text = (PROFILES / "gallery_spot_15.ies").read_text().replace("TILT=NONE", "TILT=lamp.tlt")
+    prof.write_bytes(text.replace("\n", eol).encode())
+    (tmp_path / "lamp.tlt").write_text("7\n4\n0 30 60 90\n1 -0.5 0.8 -1e-3\n")
+    original = usdies.read_profile(prof)
+    new = inline_tilt(str(prof))
+    assert new is not None
+    copy = usdies.read_profile(new, format="ies")
+    assert original.tilt is not None and copy.tilt is not None
+    assert copy.tilt.source == "include" and original.tilt.source == "lamp.tlt"
+    assert copy.tilt.factors.tolist() == original.tilt.factors.tolist() == [1, 0, 0.8, 0]
+    assert copy.tilt.angles.tolist() == original.tilt.angles.tolist() == [0, 30, 60, 90]
+    assert copy.tilt.geometry == original.tilt.geometry == 7
+
+    def said(p: usdies.PhotometricProfile) -> list[tuple[str, str]]:
+        return [(d.code, d.severity.name) for d in p.diagnostics]
+
+    assert said(original) == said(copy) == [("bad-tilt-geometry", "WARNING"),
+                                            ("negative-tilt-factor", "ERROR")]
+    (neg,) = [d for d in copy.diagnostics if d.code == "negative-tilt-factor"]
+    assert "2 negative TILT multiplying factor(s) set to 0" in neg.message
+    for field in ("vertical_angles", "horizontal_angles", "candela"):
+        assert getattr(copy, field).tobytes() == getattr(original, field).tobytes()
+    # the factors as the tilt file has them, in the profile's line ends
+    assert f"TILT=INCLUDE{eol}7{eol}4{eol}0 30 60 90{eol}1 -0.5 0.8 -0.001{eol}".encode() in new
