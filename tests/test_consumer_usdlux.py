@@ -49,8 +49,17 @@ class IesTable:
 
 def parse_ies(path: str) -> IesTable:
     """Parse an LM-63 file written with TILT=NONE and a full type C set (what a usdlux
-    renderer is given): no symmetry handling, no multipliers other than those in the file."""
-    text = Path(path).read_text(encoding="latin-1")
+    renderer is given): no symmetry handling, no multipliers other than those in the file.
+    A resolved path into a package (``p.usdz[a.ies]``) is read through Ar, as a renderer
+    reads it."""
+    if "[" in path:
+        from pxr import Ar
+
+        asset = Ar.GetResolver().OpenAsset(Ar.ResolvedPath(path))
+        assert asset is not None, path
+        text = bytes(asset.GetBuffer()).decode("latin-1")
+    else:
+        text = Path(path).read_text(encoding="latin-1")
     body = text.split("TILT=NONE", 1)[1].replace(",", " ").split()
     nums = [float(t) for t in body]
     multiplier, nv, nh, ptype = nums[2], int(nums[3]), int(nums[4]), int(nums[5])
@@ -298,3 +307,48 @@ def test_the_renderer_file_is_a_full_type_c_set_that_no_symmetry_rule_can_turn(p
         assert t.vertical[0] == 0.0 and t.vertical[-1] == 180.0
         assert np.all(np.isfinite(t.candela)) and np.all(t.candela >= 0)
     assert len(seen) >= 140
+
+
+def test_every_light_of_every_package_emits_what_the_processed_stage_emits(
+        processed, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """`usdies package` by the same evaluator: the default package and --with-profiles carry
+    the renderer-facing files, and every light in them emits, towards every direction, what
+    it emits in the processed stage (the default package used to empty the IES paths and
+    leave inputs:intensity as it was: 0 of 132 example lights right). A --baked-only package
+    keeps the baked results and authors inputs:intensity 0: no UsdLux renderer reads a
+    light of it wrongly (it is off for them), and the CLI says so."""
+    from usdies.cli import main
+
+    _profiles, lights, _report, stage = processed
+    out = Path(stage.GetRootLayer().realPath)
+    world = directions(500, 1)
+    want = {}
+    for path, *_ in lights:
+        prim = stage.GetPrimAtPath(path)
+        if prim.GetAttribute("inputs:intensity").HasAuthoredValue():
+            c = consumer(prim)
+            want[path] = c.emitted(world @ c.to_local)
+    assert len(want) > 800
+    for contents, flag in (("renderer", []), ("profiles", ["--with-profiles"]),
+                           ("baked", ["--baked-only"])):
+        pkg = tmp_path / f"{contents}.usdz"
+        assert main(["package", str(out), "-o", str(pkg), *flag]) == 0
+        packed = Usd.Stage.Open(str(pkg))
+        wrong = []
+        for path, *_ in lights:
+            prim = packed.GetPrimAtPath(path)
+            b, b0 = usdies.usd.schema.baked(prim), usdies.usd.schema.baked(
+                stage.GetPrimAtPath(path))
+            assert (b.intensity, b.layout) == (b0.intensity, b0.layout), path
+            if contents == "baked":
+                assert prim.GetAttribute("inputs:intensity").Get() == 0.0, path
+                assert not prim.GetAttribute("inputs:shaping:ies:file").Get().path
+                continue
+            if path not in want:   # (a one-sided mask light that emits nothing in front)
+                assert not prim.GetAttribute("inputs:intensity").HasAuthoredValue()
+                continue
+            c = consumer(prim)
+            got = c.emitted(world @ c.to_local)
+            if not np.allclose(got, want[path], rtol=1e-6, atol=1e-9 * want[path].max()):
+                wrong.append(path)
+        assert not wrong, f"{contents}: {len(wrong)} lights emit otherwise: {wrong[:5]}"

@@ -113,16 +113,16 @@ def package_both_ways(src: Path, tmp_path: Path) -> dict[str, tuple[object, ...]
     want = lights(processed)
     prims = {str(p.GetPath()) for p in processed.TraverseAll()}
     assert want
-    for extra in ([], ["--with-profiles"]):
-        pkg = tmp_path / f"p{len(extra)}.usdz"
+    for k, extra in enumerate(([], ["--with-profiles"], ["--baked-only"])):
+        pkg = tmp_path / f"p{k}.usdz"
         assert main(["package", str(tmp_path / "out" / src.name), "-o", str(pkg), *extra]) == 0
         stage = Usd.Stage.Open(str(pkg))
         assert {str(p.GetPath()) for p in stage.TraverseAll()} == prims
         assert lights(stage) == want, extra
         findings = validate_stage(stage, builtin=True)
         names = {f.GetName() for f in findings}
-        # with the profiles, USD's file-extension validator on them is the one exception
-        assert names <= ({"UnsupportedFileExtensionInPackage"} if extra else set()), names
+        # with IES files in it, USD's file-extension validator on them is the one exception
+        assert names <= ({"UnsupportedFileExtensionInPackage"} if k < 2 else set()), names
     again = process_stage(str(tmp_path / "p1.usdz"), str(tmp_path / "again"))
     assert again.ok
     redone = Usd.Stage.Open(str(tmp_path / "again" / "p1.usda"))
@@ -275,10 +275,11 @@ def test_a_stage_that_was_not_processed_is_refused(tmp_path: Path,
     assert not (tmp_path / "p.usdz").exists()
 
 
-def test_a_plain_ies_light_left_unshaped_in_a_baked_package_is_said(
+def test_a_plain_ies_light_keeps_its_file_but_in_a_baked_only_package_where_it_is_said(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """A UsdLux light shaped by an IES file but no photometric light: the baked package
-    leaves its IES out (profiles are); the package is made, with a warning naming it."""
+    """A UsdLux light shaped by an IES file but no photometric light: the default package
+    carries the file it names, as it carries the photometric lights' renderer-facing files;
+    a --baked-only package leaves IES files out, with a warning naming it."""
     rig(tmp_path / "asset")
     src = write(tmp_path / "shot.usda", f"""#usda 1.0
 (
@@ -301,10 +302,16 @@ def Xform "World"
 """)
     assert process_stage(str(src), str(tmp_path / "out")).ok
     assert main(["package", str(tmp_path / "out" / "shot.usda"), "-o",
-                 str(tmp_path / "p.usdz")]) == 0
+                 str(tmp_path / "b.usdz"), "--baked-only"]) == 0
     err = capsys.readouterr().err
     assert "warning:" in err and "1 UsdLux light(s) shaped by an IES file" in err
-    assert "(/World/Plain) lose it in the baked package" in err
-    assert main(["package", str(tmp_path / "out" / "shot.usda"), "-o",
-                 str(tmp_path / "q.usdz"), "--with-profiles"]) == 0
-    assert "warning:" not in capsys.readouterr().err
+    assert "(/World/Plain) lose it in the baked-only package" in err
+    assert "1 photometric light(s) carry only their baked results" in err
+    for k, extra in enumerate(([], ["--with-profiles"])):
+        pkg = tmp_path / f"p{k}.usdz"
+        assert main(["package", str(tmp_path / "out" / "shot.usda"), "-o", str(pkg),
+                     *extra]) == 0
+        assert "warning:" not in capsys.readouterr().err
+        packed = Usd.Stage.Open(str(pkg))
+        ies = packed.GetPrimAtPath("/World/Plain").GetAttribute("inputs:shaping:ies:file").Get()
+        assert ies.resolvedPath.startswith(f"{pkg}[") and ies.resolvedPath.endswith(".ies]")

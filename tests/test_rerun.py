@@ -382,8 +382,9 @@ def test_a_package_of_a_layered_stage_holds_every_layer(tmp_path: Path,
             want.GetAttribute(S.BAKED["intensity"]).Get())
         texture = got.GetAttribute(S.BAKED["texture"]).Get()
         assert texture is not None and ".usdz[" in texture.resolvedPath
-    if not with_profiles:
-        assert validate_stage(stage, builtin=True) == []
+    # (the .ies files in it: USD's file-type finding, the one documented exception)
+    assert {e.GetName() for e in validate_stage(stage, builtin=True)} <= \
+        {"UnsupportedFileExtensionInPackage"}
 
 
 def test_a_profile_named_without_dot_slash_reruns_unchanged_from_any_folder(

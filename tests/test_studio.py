@@ -512,11 +512,9 @@ def test_names_with_spaces_and_accents_go_through_the_whole_pipeline(
             texture = prim.GetAttribute(S.BAKED["texture"]).Get().resolvedPath
             assert texture.startswith(f"{package}[") and texture.endswith(".png]"), texture
             ies = prim.GetAttribute("inputs:shaping:ies:file").Get()
-            if extra:   # the renderer-facing profile, inside the package
-                assert ies.resolvedPath.startswith(f"{package}[") and \
-                    ies.resolvedPath.endswith(".ies]"), ies
-            else:       # a baked package: the profile paths left empty
-                assert ies is None or not ies.path, ies
+            # the renderer-facing profile, inside the package (either way)
+            assert ies.resolvedPath.startswith(f"{package}[") and \
+                ies.resolvedPath.endswith(".ies]"), ies
 
 
 def test_a_profile_with_an_accented_name_is_read_from_a_usdz_usd_wrote(tmp_path: Path) -> None:

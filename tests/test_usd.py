@@ -358,21 +358,36 @@ def test_batch_in_parallel_with_a_json_report(scene: Path, tmp_path: Path) -> No
     assert main(["process", str(missing), "-o", str(out), "-q"]) == 1
 
 
+@pytest.mark.parametrize("baked_only", [False, True])
 def test_package_carries_the_baked_results_and_passes_usds_validators(
-        scene: Path, tmp_path: Path) -> None:
+        scene: Path, tmp_path: Path, baked_only: bool) -> None:
+    """The default package carries the renderer-facing IES files its lights name and no
+    source profile; --baked-only carries no IES file at all. USD's validators find nothing
+    but the file-type finding on those .ies files (the documented exception)."""
     process_stage(str(scene), str(tmp_path / "out"))
     pkg = tmp_path / "dist" / "scene.usdz"
-    assert main(["package", str(tmp_path / "out" / "scene.usda"), "-o", str(pkg)]) == 0
+    assert main(["package", str(tmp_path / "out" / "scene.usda"), "-o", str(pkg),
+                 *(["--baked-only"] if baked_only else [])]) == 0
     with zipfile.ZipFile(pkg) as z:
         names = z.namelist()
     assert any(n.endswith(".png") for n in names)
-    assert not any(n.lower().endswith((".ies", ".ldt")) for n in names)
     stage = Usd.Stage.Open(str(pkg))
+    named = set()
+    for prim in stage.Traverse():
+        ies = prim.GetAttribute("inputs:shaping:ies:file")
+        if ies and ies.Get() is not None and ies.Get().path:
+            named.add(ies.Get().resolvedPath.split("[", 1)[1].rstrip("]"))
+        if prim.HasAPI("PhotometricLightAPI"):
+            assert not prim.GetAttribute(S.FILE).Get().path   # the source: left out
+    profiles = {n for n in names if n.lower().endswith((".ies", ".ldt"))}
+    assert profiles == named and (not named if baked_only else len(named) >= 1)
     b = S.baked(stage.GetPrimAtPath("/World/Street"))
     assert b.texture and ".usdz[" in b.texture and b.intensity == pytest.approx(
         S.baked(Usd.Stage.Open(str(tmp_path / "out" / "scene.usda"))
                 .GetPrimAtPath("/World/Street")).intensity)
-    assert validate_stage(stage, builtin=True) == []          # USD's validators included
+    found = {(e.GetName(), "'ies'" in str(e.GetMessage()))
+             for e in validate_stage(stage, builtin=True)}   # USD's validators included
+    assert found <= (set() if baked_only else {("UnsupportedFileExtensionInPackage", True)})
     assert main(["validate", str(pkg)]) == 0
 
 

@@ -251,7 +251,7 @@ def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                 for x in e.GetSites()) or "-"
             kind = str(e.GetType()).rsplit(".", 1)[-1]
             if _profile_in_package(e):
-                kind = "Documented exception"    # the profiles of `usdies package --with-profiles`
+                kind = "Documented exception"    # the IES files a usdies package carries
             elif e.GetType() == UsdValidation.ValidationErrorType.Error:
                 n_err += 1
             print(f"{path}: {kind}: {sites}: {e.GetIdentifier()}: {e.GetMessage()}", file=out)
@@ -295,8 +295,8 @@ def _cmd_adopt(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
 def _profile_in_package(error: Any) -> bool:
     """USD's file-extension finding on a photometric profile inside a usdz: the one documented
-    exception (``usdies package --with-profiles`` carries them on purpose; USD knows no .ies
-    or .ldt)."""
+    exception (``usdies package`` carries the renderer-facing IES files on purpose, and with
+    --with-profiles the source profiles; USD knows no .ies or .ldt)."""
     from .usd.package import PROFILE_SUFFIXES
 
     text = str(error.GetMessage()).lower()
@@ -308,7 +308,9 @@ def _cmd_package(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     from .usd.package import package
 
     try:
-        notes = package(args.stage, args.output, profiles=args.with_profiles)
+        contents = "profiles" if args.with_profiles else \
+            "baked" if args.baked_only else "renderer"
+        notes = package(args.stage, args.output, contents=contents)
     except Exception as exc:
         print(f"error: {exc}", file=err)
         return 1
@@ -498,12 +500,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("stages", nargs="+", metavar="STAGE")
     p.add_argument("--usdies-only", action="store_true", help="skip USD's own validators")
     p.set_defaults(run=_cmd_validate)
-    p = sub.add_parser("package", help="package a processed stage and its baked textures (.usdz)")
+    p = sub.add_parser("package", help="package a processed stage, its baked textures and the "
+                                       "IES files its renderers read (.usdz)")
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.usdz")
-    p.add_argument("--with-profiles", action="store_true",
-                   help="also carry the profiles and renderer-facing IES files (USD's "
-                        "file-extension validator then reports them: a documented exception)")
+    what = p.add_mutually_exclusive_group()
+    what.add_argument("--with-profiles", action="store_true",
+                      help="also carry the source profiles, so that usdies can process the "
+                           "package again")
+    what.add_argument("--baked-only", action="store_true",
+                      help="carry the baked textures only, for engines that read the baked "
+                           "results alone: no IES file, and inputs:intensity 0 (UsdLux "
+                           "renderers show the photometric lights off; a warning says so)")
     p.set_defaults(run=_cmd_package)
     p = sub.add_parser("render", help="render a profile's diagrams or a processed stage")
     rsub = p.add_subparsers(dest="what", required=True)

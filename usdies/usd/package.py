@@ -1,19 +1,28 @@
 """Package a processed stage into a .usdz: what its consumers need, in a form USD accepts.
 
-A usdz is read by real-time engines, AR viewers and DCC previews, which evaluate the baked
-results (``photometric:baked:texture`` x ``photometric:baked:intensity``); renderers that read
-IES files cannot open one inside a package anyway (OpenUSD's hdEmbree opens the file path
-directly). And USD's own file-extension validator refuses ``.ies`` and ``.ldt`` files inside a
-package. So by default (``profiles=False``) the package carries the layers and the baked
-textures, and the profile asset paths (``photometric:file``, ``inputs:shaping:ies:file``) are
-left empty in it; its root layer records ``usdies:package = "baked"`` in its customLayerData,
-and usdies' validators then check the baked results without asking for the profiles.
+A package emits what its stage emits. Its lights are read two ways: renderers that read
+UsdLux (Karma, RenderMan, hdEmbree, Cycles) take ``inputs:intensity`` times the raw candela of
+the renderer-facing IES file ``inputs:shaping:ies:file``; real-time engines and previews take
+the baked results (``photometric:baked:texture`` x ``photometric:baked:intensity``). What goes
+in (:data:`CONTENTS`):
 
-With ``profiles=True`` the package also carries the profiles and the renderer-facing files,
-usdies can re-process it, and ``usdies validate`` reports USD's file-extension findings on
-them as the one documented exception. An IES profile that names a tilt file
-(``TILT=<file>``, which no asset path names, so UsdUtils leaves it behind) goes in with the
-tilt data inlined (:func:`usdies.formats.ies.inline_tilt`).
+* ``renderer`` (the default): the layers, the baked textures and the renderer-facing IES files
+  the lights name, so that every consumer reads every light as the processed stage has it.
+  The source profiles (``photometric:file``) are left out and their paths emptied: the
+  processor's inputs, not what any consumer reads. USD's usdz file-type rule reports the
+  ``.ies`` files: the one documented exception (UsdLux itself names IES files).
+* ``profiles``: the source profiles too, so that usdies can process the package again (an IES
+  profile that names a tilt file, ``TILT=<file>``, which no asset path names and UsdUtils
+  would leave behind, goes in with the tilt data inlined:
+  :func:`usdies.formats.ies.inline_tilt`).
+* ``baked``: the layers and the baked textures only, for engines that read the baked results
+  and nothing else. No IES file goes in, so a UsdLux renderer could not shape the lights: their
+  ``inputs:intensity`` is authored 0 in the package (a renderer that cannot read the baked
+  results shows them off, never as a bare sphere of a few candela), with a warning.
+
+The root layer of a package without the source profiles records its contents in its
+customLayerData (:data:`PACKAGE_KEY`), and usdies' validators then check the baked results
+without asking for the profiles.
 
 Either way the stage is localised by UsdUtils.LocalizeAsset into a folder, what the
 localisation loses is mended there (:func:`_repair_localised`: sublayer offsets inside the
@@ -41,37 +50,46 @@ from ..formats.ies import inline_tilt
 from .assets import relative_asset, split_package
 from .schema import ensure_registered
 
-__all__ = ["PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package", "mark_utf8_names", "package"]
+__all__ = ["CONTENTS", "PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package", "mark_utf8_names",
+           "package"]
 
+CONTENTS = ("renderer", "profiles", "baked")
+"""What a package can carry (see the module notes); the first is the default."""
 PACKAGE_KEY = "usdies:package"
-"""customLayerData key of a baked package's root layer (value ``"baked"``)."""
+"""customLayerData key of the root layer of a package without the source profiles (value
+``"renderer"`` or ``"baked"``: its contents)."""
 PROFILE_SUFFIXES = tuple(sorted({s for f in FORMATS.values() for s in f.suffixes}))
 """File endings of photometric profiles (those USD's file-extension validator refuses)."""
 
 
-def package(stage_path: str, output: str, *, profiles: bool = False) -> list[str]:
+def package(stage_path: str, output: str, *, contents: str = "renderer") -> list[str]:
     """Write `output` (.usdz) holding `stage_path` and what it depends on, atomically; the
     warnings about it (what a consumer of the package will miss), one line each.
 
     The stage's layers, value clips and the assets that go in are checked first (each a
-    regular file: :func:`~.layers.open_layers`, UsdUtils.ComputeAllDependencies). Without
-    `profiles`, the layers are localised (UsdUtils.LocalizeAsset: every asset path followed
-    and rewritten package-relative) into a temporary folder with the photometric profiles
-    (IES, EULUMDAT) left out and their asset paths empty, the root layer is marked with
-    :data:`PACKAGE_KEY`, and the folder is zipped as it is (:func:`_zip_folder`); with it
-    everything is localised, profiles included (a tilt file's data inlined in the copy of a
-    profile that names one), and zipped so. Both are mended and checked first (see above).
+    regular file: :func:`~.layers.open_layers`, UsdUtils.ComputeAllDependencies). The layers
+    are localised (UsdUtils.LocalizeAsset: every asset path followed and rewritten
+    package-relative) into a temporary folder; there, what `contents` (:data:`CONTENTS`)
+    leaves out is removed and the asset paths to it emptied, the root layer of a package
+    without the source profiles is marked with :data:`PACKAGE_KEY`, what the localisation
+    loses is mended, and the folder is zipped as it is (:func:`_zip_folder`) and checked
+    against the stage (see the module notes).
 
     Raises:
-        UsdiesError: `output` is not a .usdz path, a layer, clip or asset is not a regular
-            file (a FIFO, a device), the stage cannot be localised or zipped, or the package
-            would not compose what the stage does (naming the prims it would lose).
+        UsdiesError: `contents` is not one of :data:`CONTENTS`, `output` is not a .usdz
+            path, a layer, clip or asset is not a regular file (a FIFO, a device), the
+            stage cannot be localised or zipped, or the package would not compose what the
+            stage does (naming the prims it would lose).
     """
     from pxr import Sdf, UsdUtils
 
     from .layers import check_regular, open_layers
 
     ensure_registered()
+    if contents not in CONTENTS:
+        raise UsdiesError(f"package contents must be one of {', '.join(CONTENTS)}, not "
+                          f"{contents!r}")
+    profiles = contents == "profiles"
     if not output.lower().endswith(".usdz"):
         raise UsdiesError(f"{output}: the package must be a .usdz file")
     source = os.path.abspath(stage_path)
@@ -92,7 +110,7 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> list[str
         raise UsdiesError(f"{stage_path}: cannot package the stage: {exc}") from None
 
     stage = _open(source)   # (once: its prims and its lights)
-    want, (unprocessed, plain) = _prims(stage), _lights(stage)
+    want, (unprocessed, photometric, plain) = _prims(stage), _lights(stage)
     del stage
     if unprocessed:
         more = f" and {len(unprocessed) - 3} more" if len(unprocessed) > 3 else ""
@@ -100,11 +118,19 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> list[str
                           f"photometric light(s) carry no baked results "
                           f"({', '.join(unprocessed[:3])}{more}); package the output of "
                           "usdies process (its lights that failed say why in its report)")
-    notes = [] if profiles or not plain else [
-        f"{len(plain)} UsdLux light(s) shaped by an IES file and not photometric lights "
-        f"({', '.join(plain[:3])}{' and more' if len(plain) > 3 else ''}) lose it in the "
-        "baked package, which leaves profiles out: they emit unshaped there (adopt them "
-        "with usdies adopt and process them, or package --with-profiles)"]
+    notes = []
+    if contents == "baked" and photometric:
+        notes.append(
+            f"{len(photometric)} photometric light(s) carry only their baked results in this "
+            "package: renderers that read UsdLux's inputs (Karma, RenderMan, hdEmbree, "
+            "Cycles) cannot shape them, so their inputs:intensity is 0 there and they show "
+            "off; package without --baked-only for those renderers")
+    if contents == "baked" and plain:
+        notes.append(
+            f"{len(plain)} UsdLux light(s) shaped by an IES file and not photometric lights "
+            f"({', '.join(plain[:3])}{' and more' if len(plain) > 3 else ''}) lose it in the "
+            "baked-only package, which leaves IES files out: they emit unshaped there (adopt "
+            "them with usdies adopt and process them, or package without --baked-only)")
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
     inlined = _inlined_tilts([split_package(str(a))[0] for a in assets]) if profiles else {}
     # localised into a folder, changed there, and the folder zipped as it is (re-packaging
@@ -126,13 +152,12 @@ def package(stage_path: str, output: str, *, profiles: bool = False) -> list[str
         if profiles:
             _write_inlined(folder, inlined)
         else:
-            _empty_profile_paths(folder)
-            _remove_profiles(folder)
+            _leave_out(folder, keep_ies=contents == "renderer")
             root = Sdf.Layer.FindOrOpen(os.path.join(folder, root_name))
             if root is None:
                 raise UsdiesError(f"{stage_path}: the localised root layer is missing")
             data = dict(root.customLayerData)
-            data[PACKAGE_KEY] = "baked"
+            data[PACKAGE_KEY] = contents
             root.customLayerData = data
             if not root.Save():
                 raise UsdiesError(f"{stage_path}: cannot write the localised root layer")
@@ -340,56 +365,78 @@ def _repair_asset_values(o_layer: Any, l_layer: Any, l_path: str,
     return dirty
 
 
-def _empty_profile_paths(folder: str) -> None:
-    """Empty every asset path that names a profile in the localised layers of `folder` (the
-    default and every time sample of each asset attribute): what a baked package promises.
-    (The localisation runs without a processing callback, which cannot leave them out: with
+def _leave_out(folder: str, *, keep_ies: bool) -> None:
+    """In the localised layers of `folder`, empty every asset path that names a profile (the
+    default and every time sample of each asset attribute), but with `keep_ies` those of
+    ``inputs:shaping:ies:file`` (the files renderers read); then remove the profile files no
+    path names any more. Without `keep_ies`, every photometric light's ``inputs:intensity``
+    is 0 where its results are authored (no IES file shapes it: see the module notes). (The
+    localisation runs without a processing callback, which cannot leave them out: with
     one, USD edits the layers of a referenced .usdz, and raises.)"""
     from pxr import Sdf
 
-    def emptied(value: Any) -> Any:
+    from .schema import BAKED
+
+    kept: set[str] = set()
+
+    def emptied(value: Any, name: str, layer_path: str) -> Any:
         if isinstance(value, Sdf.AssetPath):
-            return Sdf.AssetPath("") if value.path.lower().endswith(PROFILE_SUFFIXES) else value
+            if not value.path.lower().endswith(PROFILE_SUFFIXES):
+                return value
+            if keep_ies and name == "inputs:shaping:ies:file":
+                base = os.path.dirname(layer_path) if value.path.startswith(("./", "../")) \
+                    else folder   # (a search path: from the package root)
+                kept.add(os.path.realpath(os.path.join(base, value.path)))
+                return value
+            return Sdf.AssetPath("")
         if isinstance(value, (list, tuple)) or type(value).__name__ == "AssetPathArray":
-            return type(value)([emptied(v) for v in value]) if len(value) else value
+            return type(value)([emptied(v, name, layer_path) for v in value]) \
+                if len(value) else value
         return value
 
+    vt = Sdf.ValueTypeNames
     for top, _dirs, files in os.walk(folder):
-        for name in files:
-            if not name.lower().endswith((".usd", ".usda", ".usdc")):
+        for file_name in files:
+            if not file_name.lower().endswith((".usd", ".usda", ".usdc")):
                 continue
-            layer = Sdf.Layer.FindOrOpen(os.path.join(top, name))
+            layer_path = os.path.join(top, file_name)
+            layer = Sdf.Layer.FindOrOpen(layer_path)
             if layer is None:
                 continue
             dirty = False
             for path in _property_paths(layer):
                 spec = layer.GetAttributeAtPath(path)
-                if spec is None or spec.typeName not in (Sdf.ValueTypeNames.Asset,
-                                                         Sdf.ValueTypeNames.AssetArray):
+                if spec is None:
+                    continue
+                if not keep_ies and spec.name == BAKED["intensity"]:
+                    prim = spec.owner
+                    power = prim.attributes.get("inputs:intensity") or \
+                        Sdf.AttributeSpec(prim, "inputs:intensity", vt.Float)
+                    for t in layer.ListTimeSamplesForPath(power.path):
+                        layer.EraseTimeSample(power.path, t)
+                    power.default = 0.0
+                    dirty = True
+                if spec.typeName not in (vt.Asset, vt.AssetArray):
                     continue
                 if spec.HasDefaultValue():
-                    new = emptied(spec.default)
+                    new = emptied(spec.default, spec.name, layer_path)
                     if new != spec.default:
                         spec.default = new
                         dirty = True
                 for t in layer.ListTimeSamplesForPath(path):
                     value = layer.QueryTimeSample(path, t)
-                    new = emptied(value)
+                    new = emptied(value, spec.name, layer_path)
                     if new != value:
                         layer.SetTimeSample(path, t, new)
                         dirty = True
             if dirty:
                 layer.Save()
-
-
-def _remove_profiles(folder: str) -> None:
-    """Remove the copies of the profiles (and renderer-facing IES files) from the localised
-    `folder` of a baked package, whose paths to them are emptied; a referenced .usdz goes in
-    whole, as it is."""
+    # (a referenced .usdz goes in whole, as it is)
     for top, _dirs, files in os.walk(folder):
-        for name in files:
-            if name.lower().endswith(PROFILE_SUFFIXES):
-                os.remove(os.path.join(top, name))
+        for file_name in files:
+            path = os.path.join(top, file_name)
+            if file_name.lower().endswith(PROFILE_SUFFIXES) and os.path.realpath(path) not in kept:
+                os.remove(path)
 
 
 def _key(layer: Any) -> str:
@@ -410,27 +457,29 @@ def _prims(stage: Any) -> dict[str, str]:
     return {str(p.GetPath()): str(p.GetTypeName()) for p in stage.TraverseAll()}
 
 
-def _lights(stage: Any) -> tuple[list[str], list[str]]:
+def _lights(stage: Any) -> tuple[list[str], list[str], list[str]]:
     """Of `stage` (instance proxies included): the photometric lights that carry no baked
-    results (a stage that was not processed, or whose lights failed), and the plain UsdLux
-    lights (no PhotometricLightAPI) shaped by an IES file."""
+    results (a stage that was not processed, or whose lights failed), those that do, and the
+    plain UsdLux lights (no PhotometricLightAPI) shaped by an IES file."""
     from pxr import Usd, UsdLux
 
     from .schema import API_NAME, BAKED
 
-    unprocessed, plain = [], []
+    unprocessed: list[str] = []
+    photometric: list[str] = []
+    plain: list[str] = []
     for prim in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies(
             Usd.PrimAllPrimsPredicate)):
         if prim.HasAPI(API_NAME):
             attr = prim.GetAttribute(BAKED["intensity"])
-            if not attr or not attr.HasAuthoredValue():
-                unprocessed.append(str(prim.GetPath()))
+            done = attr and attr.HasAuthoredValue()
+            (photometric if done else unprocessed).append(str(prim.GetPath()))
         elif prim.HasAPI(UsdLux.LightAPI):
             ies = prim.GetAttribute("inputs:shaping:ies:file")
             value = ies.Get() if ies else None
             if value is not None and value.path:
                 plain.append(str(prim.GetPath()))
-    return unprocessed, plain
+    return unprocessed, photometric, plain
 
 
 def _check_package(want: dict[str, str], usdz: str, stage_path: str) -> None:
@@ -564,5 +613,6 @@ def mark_utf8_names(path: str) -> int:
 
 
 def is_baked_package(stage: Any) -> bool:
-    """True for a stage opened from a package that carries the baked results only."""
-    return bool(stage.GetRootLayer().customLayerData.get(PACKAGE_KEY) == "baked")
+    """True for a stage opened from a package that leaves the source profiles out (its
+    ``photometric:file`` paths are empty on purpose): ``renderer`` or ``baked`` contents."""
+    return stage.GetRootLayer().customLayerData.get(PACKAGE_KEY) in ("renderer", "baked")
