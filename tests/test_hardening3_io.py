@@ -169,10 +169,6 @@ def test_a_symlink_to_a_fifo_swapped_in_after_the_stat_never_blocks_a_read(
     assert failed == [] and seen["read"] > 0 and seen["refused"] > 0, (failed, seen)
 
 
-@pytest.mark.xfail(reason="process._save_record resolves the profile with os.path.realpath, "
-                          "which raises OSError(EINVAL) under the race: it needs "
-                          "usdies.formats._common.real_path (process.py is not this "
-                          "change's)", strict=False)
 def test_a_stage_whose_profile_is_republished_never_ends_with_an_internal_error(
         tmp_path: Path) -> None:
     from usdies.usd.process import process_stage

@@ -62,6 +62,7 @@ from ._common import (
     plain_numbers,
     quick_candela,
     read_beside,
+    real_path,
     reduce_max,
     reduce_min,
     token_at,
@@ -731,7 +732,7 @@ def resolve_beside(folder: str, name: str) -> str | None:
         if not matches:
             return None
         candidate = os.path.join(folder, matches[0])
-    real, root = os.path.realpath(candidate), os.path.realpath(folder)
+    real, root = real_path(candidate), real_path(folder)
     if os.path.dirname(real) != root or not os.path.isfile(real):
         return None
     return real

@@ -405,6 +405,7 @@ def _save_record(report: StageReport, settings: dict[str, Any], outdir: str, roo
                  ) -> None:
     """Keep what this clean run depended on and wrote (see :mod:`.state`); a record that
     cannot be written only costs the next run its shortcut."""
+    from ..formats._common import real_path
     from .assets import split_package
     from .instances import is_search_path
 
@@ -414,7 +415,10 @@ def _save_record(report: StageReport, settings: dict[str, Any], outdir: str, roo
         if isinstance(sha, LightError) or s.resolved is None:
             continue
         on_disk = split_package(s.resolved)[0]
-        profiles.add(os.path.realpath(on_disk))
+        try:   # (steady while a library republishes the profile: a symlink swapped in)
+            profiles.add(real_path(on_disk))
+        except UsdiesError:
+            return   # what the run depended on cannot be said: no shortcut next time
         if s.file and is_search_path(s.file):
             search.add((s.file, s.resolved))
         try:
