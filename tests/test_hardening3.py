@@ -238,3 +238,30 @@ def test_a_bug_in_one_light_fails_that_light_not_the_stage(
     assert got["/World/B"].message.startswith("/World/B")
     assert "internal error: ZeroDivisionError: planted" in got["/World/B"].message
     assert got["/World/C"].intensity == pytest.approx(2 * got["/World/A"].intensity)
+
+
+def test_a_tilted_profiles_renderer_file_carries_its_tilt_factor_once(tmp_path: Path) -> None:
+    """TILT=INCLUDE with a factor of 0.5 at 0 degrees and 0.25 at 30: the renderer-facing file
+    times inputs:intensity (by the independent UsdLux evaluator) emits the baked intensity,
+    the factor applied once (it was applied twice: 250 cd where the stage means 500)."""
+    import numpy as np
+    from ies_text import ies_text
+    from pxr import Usd
+    from test_consumer_usdlux import consumer
+
+    profile = tmp_path / "profiles" / "t.ies"
+    profile.parent.mkdir(parents=True)
+    profile.write_text(ies_text(tilt="TILT=INCLUDE", tilt_records=[1, 3, 0, 30, 90, 0.5, 0.25,
+                                                                    0.1],
+                                candela=[[1000, 500, 0]]))
+    src = build(tmp_path / "s.usda", {
+        name: {S.FILE: (vt.Asset, Sdf.AssetPath("./profiles/t.ies")), S.TILT: (vt.Float, t)}
+        for name, t in (("Level", 0.0), ("Tilted", 30.0))})
+    assert process_stage(str(src), str(tmp_path / "out")).ok
+    stage = Usd.Stage.Open(str(tmp_path / "out" / "s.usda"))
+    for name, want in (("Level", 500.0), ("Tilted", 250.0)):
+        prim = stage.GetPrimAtPath(f"/World/{name}")
+        assert S.baked(prim).intensity == pytest.approx(want)
+        c = consumer(prim)
+        nadir = np.array([[0.0, 0.0, -1.0]]) @ c.to_local
+        assert float(c.emitted(nadir)[0]) == pytest.approx(want, rel=1e-6)

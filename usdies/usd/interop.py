@@ -42,7 +42,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..photometry import as_type_c, intensity_at, tilt_factor
+from ..photometry import as_type_c, intensity_at
 from ..profile import PhotometricProfile, PhotometricType, Symmetry, make_profile
 
 __all__ = ["COLOUR_SPACES", "DEFAULT_TARGET", "TARGETS", "Emission", "Target", "luminance",
@@ -305,8 +305,9 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
         gamma, file_c = _even_grids(v, file_c)
     else:
         gamma = _vertical_nodes(v)
-    table = intensity_at(p, target.usdies_c(file_c)[:, None], gamma[None, :])
-    table *= tilt_factor(profile, tilt)
+    # (the TILT factor at `tilt` applied once, by intensity_at: multiplying it in again
+    # squared it, and a file whose factor at 0 degrees is not 1 emitted off)
+    table = intensity_at(p, target.usdies_c(file_c)[:, None], gamma[None, :], tilt)
     measured = (gamma >= p.vertical_angles[0]) & (gamma <= p.vertical_angles[-1])
     table[:, ~measured] = 0.0
     keywords = tuple((k, v) for k, v in profile.keywords
