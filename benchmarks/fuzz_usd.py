@@ -565,13 +565,19 @@ def _internal(message: str | None) -> bool:
 
 
 def _names_attribute(message: str, light: dict[str, Any],
-                     types: Sequence[str] = PROFILE_TYPES) -> bool:
+                     types: Sequence[str] = PROFILE_TYPES, *,
+                     world: dict[str, Any] | None = None) -> bool:
     """True when an error message names an attribute the light was given (or the light is
-    of a type that is an error by itself)."""
+    of a type that is an error by itself; or the stage's colour space, when /World has a
+    fuzzed one; or photometric:multiplier, for a light adopt wrote it on)."""
     names = {a["name"] for a in [*light["attrs"], *light.get("parent", ())]}
     if light["type"] not in types:   # the type alone is an error
         return True
     accepted = set(names)
+    if world is not None and "world_color_space" in world:
+        accepted |= {"colour space", "color space", "colorSpace"}
+    if light["kind"] == "adopted":
+        accepted |= {"photometric:multiplier"}
     if "photometric:file" in names:
         accepted |= {"profile"}
     if "photometric:mode" in names:
@@ -671,7 +677,7 @@ def _check_process(case: dict[str, Any], stage: str, outdir: str, ref: Reference
     if report.error is None:
         expected = [f"/World/C{k}" for k in range(len(case["clean"]))]
         expected += [p for p, light in zip(bad_paths(case), case["bad"], strict=True)
-                     if light["kind"] in ("api", "file-only")]
+                     if light["kind"] in ("api", "file-only", "adopted")]
         for p in expected:
             if len(by_path.get(p, [])) != 1:
                 _fail(out, "light-missing", f"{p}: {len(by_path.get(p, []))} entries{tag}",
@@ -681,7 +687,7 @@ def _check_process(case: dict[str, Any], stage: str, outdir: str, ref: Reference
             if stats is not None:
                 stats[f"bad {lr.status}"] += 1
             if lr.status == "error" and not _internal(lr.message) and \
-                    not _names_attribute(lr.message, light):
+                    not _names_attribute(lr.message, light, world=case):
                 _fail(out, "unnamed-error", f"{lr.message}{tag}", light=light, path=p)
             if lr.status == "baked" and not (lr.intensity is not None
                                              and math.isfinite(lr.intensity)):
@@ -831,7 +837,7 @@ def _check_adopt(case: dict[str, Any], stage: str, outdir: str, processed: str,
             _fail(out, "nonfinite-metadata", f"{os.path.basename(layer)}: {line} (adopt)")
     if report.output is not None:
         adopted_case = {**case, "bad": [
-            {**light, "kind": "api"} if light["kind"] == "adopt" and any(
+            {**light, "kind": "adopted"} if light["kind"] == "adopt" and any(
                 e.path == p and e.status == "adopted" for e in report.lights) else
             {**light, "kind": "gone"} if light["kind"] == "adopt" else light
             for p, light in zip(bad_paths(case), case["bad"], strict=True)]}
@@ -939,6 +945,8 @@ def describe_case(case: dict[str, Any]) -> str:
     parts = []
     if case["meta"]:
         parts.append(", ".join(f"{k}={v!r}" for k, v in case["meta"].items()))
+    if "world_color_space" in case:
+        parts.append(f"/World colorSpace:name={case['world_color_space']!r}")
     for light in case["bad"]:
         attrs = []
         for a in [*light["attrs"], *light.get("parent", ())]:
@@ -997,21 +1005,22 @@ def _run_one(index: int) -> dict[str, Any]:
                          exception=type(exc).__name__, where=_where(exc), path=None,
                          traceback=traceback.format_exc()[-2000:])]
     seconds = time.perf_counter() - t0
-    minimal = None
     sigs = sorted({signature(f) for f in fails})
-    if sigs and sigs[0] != "fuzzer-error" and w.minimised[sigs[0]] < 2:
-        w.minimised[sigs[0]] += 1
-        first = sigs[0]
-        attempt = iter(range(10**6))
+    minimal: dict[str, Any] = {}
+    attempt = iter(range(10**9))
+    for sig in sigs:   # the first two stages of each class (in this worker) reduced
+        if sig.startswith("fuzzer-error") or w.minimised[sig] >= 2:
+            continue
+        w.minimised[sig] += 1
 
-        def still(c: dict[str, Any]) -> bool:
+        def still(c: dict[str, Any], sig: str = sig) -> bool:
             # (a new name each time: USD keeps a layer that is still referenced, say by the
             # traceback of an exception, and would open it again instead of the new file)
             name = f"m{index}-{next(attempt)}"
-            return first in {signature(f) for f in check_case(
+            return sig in {signature(f) for f in check_case(
                 c, w.folder, w.ref, name=name, manifest=index % MANIFEST_EVERY == 0)}
 
-        minimal = minimise(case, still)
+        minimal[sig] = minimise(case, still)
     return {"index": index, "seconds": seconds, "failures": fails, "minimal": minimal,
             "clean": len(case["clean"]), "bad": len(case["bad"]), "signatures": sigs,
             "stats": dict(stats)}
@@ -1081,8 +1090,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         by_exception[f["exception"]] += 1
                     sig = signature(f)
                     row = {"index": r["index"], "signature": sig, **f, "case": case,
-                           "minimal": r["minimal"] if r["signatures"] and
-                           sig == r["signatures"][0] else None}
+                           "minimal": r["minimal"].pop(sig, None)}
                     log.write(json.dumps(enc(row)) + "\n")
                     lines += 1
                     if sig not in classes:

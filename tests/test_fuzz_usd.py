@@ -178,6 +178,13 @@ REGRESSIONS = {
                                                       kind="adopt", light_type="DiskLight"),
     "adopt: color3f[] angle scale": light("inputs:shaping:ies:angleScale", "Color3fArray",
                                           [[1.0, 1.0, 1.0]], kind="adopt"),
+    "adopt: asset cone angle": light("inputs:shaping:cone:angle", "Asset", "/nonexistent/lamp.ies",
+                                     kind="adopt", light_type="DiskLight"),
+    "adopt: string angle scale": light("inputs:shaping:ies:angleScale", "String",
+                                       "lin_ap1_scene", kind="adopt", light_type="DiskLight"),
+    "adopt: a string[] exposure time sample": light(
+        "inputs:exposure", "StringArray", None, samples=[(1e6, "StringArray", [])],
+        kind="adopt"),
     "adopt: float3[] cone angle": light("inputs:shaping:cone:angle", "Float3Array",
                                         [[1.0, 1.0, 1.0]], kind="adopt"),
     "adopt: quath xformOp:scale": light("xformOp:scale", "Quath", [1.0, 2.0, 2.0, 2.0],
@@ -199,6 +206,10 @@ REGRESSIONS = {
         "inputs:width", "Float2", [2000.0, 2000.0], light_type="DiskLight"),
     "manifest: texCoord2f inputs:radius": light("inputs:radius", "TexCoord2f", [3.4e38, 0.0],
                                                 light_type="DiskLight"),
+    "manifest: token[] inputs:width on a disk light": light(
+        "inputs:width", "TokenArray", ["1d"], light_type="DiskLight"),
+    "manifest: half4[] inputs:height on a sphere light": light(
+        "inputs:height", "Half4Array", [], light_type="SphereLight"),
     "manifest: matrix3d[] xformOp:scale": light(
         "xformOp:scale", "Matrix3dArray", [[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]],
         light_type="RectLight"),
@@ -258,3 +269,27 @@ def test_nonfinite_finds_nan_in_every_shape() -> None:
     for v in (0.0, -0.0, 1e-320, 3.4e38, Gf.Vec3f(1, 2, 3), Gf.Matrix4d(1), "nan", True,
               Vt.FloatArray()):
         assert not fuzz_usd.nonfinite(v), v
+
+
+def test_the_invariants_see_a_clean_light_processed_otherwise(folder: str) -> None:
+    """The clean lights' reference is what a changed result is measured against."""
+    ref = fuzz_usd.Reference()
+    case = light("photometric:multiplier", "Float", 2.0)
+    assert run(case, folder, ref, manifest=False) == []
+    for entry in ref.cache.values():
+        for p, (status, intensity, texture, authored) in list(entry["lights"].items()):
+            entry["lights"][p] = (status, intensity * 2, texture, authored)
+    found = run(case, folder, ref, manifest=False)
+    assert [f["invariant"] for f in found] == ["clean-changed"], found
+
+
+def test_the_invariants_see_an_exception(folder: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    import usdies.usd.process
+
+    def broken(*_args: Any, **_kw: Any) -> None:
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(usdies.usd.process, "process_stage", broken)
+    found = run(light("photometric:multiplier", "Float", 2.0), folder, fuzz_usd.Reference(),
+                manifest=False)
+    assert [(f["invariant"], f["exception"]) for f in found] == [("raises", "ZeroDivisionError")]
