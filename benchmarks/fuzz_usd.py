@@ -183,8 +183,10 @@ def _components(base: str) -> tuple[str, int]:
     if base.startswith("Quat"):
         return {"f": "Float", "d": "Double", "h": "Half"}[base[-1]], 4
     n = int(next(c for c in base if c.isdigit()))
-    kind = {"f": "Float", "d": "Double", "h": "Half"}.get(base[-1], "Int")
-    return kind, n
+    for prefix in ("Float", "Double", "Half", "Int"):
+        if base.startswith(prefix):
+            return prefix, n
+    return {"f": "Float", "d": "Double", "h": "Half"}[base[-1]], n   # Color3f, Point3f...
 
 
 def _element_raw(base: str, rng: random.Random) -> Any:
