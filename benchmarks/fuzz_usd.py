@@ -1102,7 +1102,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                               file=sys.stderr)
                     classes[sig]["count"] += 1
                     if classes[sig]["example"] is None and row["minimal"] is not None:
-                        classes[sig]["example"] = describe_case(r["minimal"])
+                        classes[sig]["example"] = describe_case(row["minimal"])
                         classes[sig]["line"] = lines
             if n % step == 0 or n == args.stages:
                 print(f"{n}/{args.stages} stages, {time.perf_counter() - t0:.0f} s, failing "

@@ -293,3 +293,18 @@ def test_the_invariants_see_an_exception(folder: str, monkeypatch: pytest.Monkey
     found = run(light("photometric:multiplier", "Float", 2.0), folder, fuzz_usd.Reference(),
                 manifest=False)
     assert [(f["invariant"], f["exception"]) for f in found] == [("raises", "ZeroDivisionError")]
+
+
+def test_the_long_run_prints_its_figures_and_writes_its_failures(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    failures = tmp_path / "failures.jsonl"
+    status = fuzz_usd.main(["--stages", "6", "--jobs", "1", "--failures", str(failures),
+                            "--verbose"])
+    figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert figures["stages"] == 6 and figures["lights"] > 6
+    assert status == (1 if figures["failing_stages"] else 0)
+    rows = [json.loads(line) for line in failures.read_text().splitlines()]
+    assert len(rows) == figures["failures"]
+    assert all(row["invariant"] in fuzz_usd.INVARIANTS for row in rows)
+    for c in figures["classes"].values():   # each class's smallest case, and how to rerun it
+        assert c["repro"].startswith("--repro ")
