@@ -347,7 +347,8 @@ def test_textures_and_renderer_files_cut_short_are_made_again(tmp_path: Path) ->
     whole_png, whole_ies = png.read_bytes(), ies.read_bytes()
     png.write_bytes(whole_png[: len(whole_png) // 2])   # header intact, pixels cut
     ies.write_bytes(whole_ies[: len(whole_ies) // 2])
-    shutil.rmtree(out / ".usdies")                        # no record: the store decides
+    for record in (out / ".usdies").glob("*.json"):      # no record: the store decides
+        record.unlink()                                   # (the ledger says usdies wrote them)
     assert cli("process", str(stage), "-o", str(out), "-q").returncode == 0
     assert png.read_bytes() == whole_png and ies.read_bytes() == whole_ies
     assert not oiio.ImageBuf(str(png)).has_error

@@ -265,3 +265,181 @@ def test_a_tilted_profiles_renderer_file_carries_its_tilt_factor_once(tmp_path: 
         c = consumer(prim)
         nadir = np.array([[0.0, 0.0, -1.0]]) @ c.to_local
         assert float(c.emitted(nadir)[0]) == pytest.approx(want, rel=1e-6)
+
+
+# -- never replace a file usdies did not write --------------------------------------------------
+def _cli(*argv: str) -> tuple[int, str]:
+    import contextlib
+    import io
+
+    from usdies.cli import main
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        status = main(list(argv), stderr=err)
+    return status, err.getvalue()
+
+
+def test_a_binary_stage_processed_into_its_own_folder_never_replaces_the_users_text_stage(
+        tmp_path: Path) -> None:
+    """`usdies process in/shot.usdc -o in` wrote in/shot.usda over the user's own, unrelated
+    in/shot.usda and exited 0."""
+    text = build(tmp_path / "in" / "make.usda", {"L": {}})
+    binary = tmp_path / "in" / "shot.usdc"
+    assert Sdf.Layer.FindOrOpen(str(text)).Export(str(binary))
+    mine = tmp_path / "in" / "shot.usda"
+    mine.write_text("#usda 1.0\n# the user's own shot, not usdies'\n")
+    status, err = _cli("process", str(binary), "-o", str(tmp_path / "in"), "-q")
+    assert status == 1 and f"{mine}: a file usdies did not write" in err and "--overwrite" in err
+    assert mine.read_text().endswith("not usdies'\n")
+    assert not (tmp_path / "in" / "shot.photometric.usdc").exists()   # refused before writing
+    status, err = _cli("process", str(binary), "-o", str(tmp_path / "in"), "-q", "--overwrite")
+    assert status == 0, err
+    assert "shot.photometric.usdc" in mine.read_text()
+    # usdies wrote it now: a second run replaces it without being told
+    layer = Sdf.Layer.FindOrOpen(str(binary))
+    Sdf.AttributeSpec(layer.GetPrimAtPath("/World/L"), S.MULTIPLIER, vt.Float).default = 3.0
+    layer.Save()
+    status, err = _cli("process", str(binary), "-o", str(tmp_path / "in"), "-q")
+    assert status == 0, err
+
+
+def _outputs(tmp_path: Path) -> tuple[Path, list[str]]:
+    """A stage and the names (relative to the output folder) of everything a run writes."""
+    src = build(tmp_path / "in" / "shot.usda", {"L": {}, "M": {S.MODE: (vt.Token, "mask"),
+                                                           S.DESIRED_FLUX: (vt.Float, 90.0)}})
+    scratch = tmp_path / "scratch"
+    assert process_stage(str(src), str(scratch)).ok
+    names = sorted(str(p.relative_to(scratch)) for p in scratch.rglob("*")
+                   if p.is_file() and ".usdies" not in p.parts)
+    shutil.rmtree(scratch)
+    return src, names
+
+
+@pytest.mark.parametrize("kind", ["root", "override", "texture", "renderer"])
+def test_a_user_file_at_any_output_name_is_never_replaced(tmp_path: Path, kind: str) -> None:
+    src, names = _outputs(tmp_path)
+    pick = {"root": lambda n: n == "shot.usda",
+            "override": lambda n: n == "shot.photometric.usda",
+            "texture": lambda n: n.endswith((".png", ".exr")),
+            "renderer": lambda n: n.endswith(".ies")}[kind]
+    chosen = [n for n in names if pick(n)]
+    assert chosen, names
+    out = tmp_path / "out"
+    victim = out / chosen[0]
+    victim.parent.mkdir(parents=True)
+    victim.write_bytes(b"the user's own file\n")
+    r = process_stage(str(src), str(out))
+    assert victim.read_bytes() == b"the user's own file\n"
+    message = f"{victim}: a file usdies did not write"
+    if kind in ("root", "override"):    # the stage is refused, naming the file
+        assert r.error is not None and message in r.error and r.output is None
+    else:                               # the lights that would write it, naming the file
+        bad = [lr for lr in r.lights if lr.status == "error"]
+        assert bad and all(message in lr.message for lr in bad), r.lights
+        assert r.error is None
+    r = process_stage(str(src), str(out), overwrite=True)
+    assert r.ok and victim.read_bytes() != b"the user's own file\n"
+
+
+def test_a_symlink_at_an_output_name_to_a_users_file_is_never_followed(tmp_path: Path) -> None:
+    src, _names = _outputs(tmp_path)
+    precious = tmp_path / "precious.usda"
+    precious.write_text("#usda 1.0\n")
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "shot.usda").symlink_to(precious)
+    r = process_stage(str(src), str(tmp_path / "out"))
+    assert r.error is not None and "a file usdies did not write" in r.error
+    assert precious.read_text() == "#usda 1.0\n"
+
+
+def test_an_output_folder_written_before_the_ledger_is_rerun_without_refusal(
+        tmp_path: Path) -> None:
+    """A folder whose outputs only its run records list (written by a usdies that kept no
+    ledger) is still usdies': a changed input reprocesses into it."""
+    src, _names = _outputs(tmp_path)
+    out = tmp_path / "out"
+    assert process_stage(str(src), str(out)).ok
+    shutil.rmtree(out / ".usdies" / "written")
+    layer = Sdf.Layer.FindOrOpen(str(src))
+    layer.GetAttributeAtPath(f"/World/M.{S.DESIRED_FLUX}").default = 120.0
+    layer.Save()
+    r = process_stage(str(src), str(out))
+    assert r.ok and not r.unchanged
+
+
+def test_a_report_or_package_over_a_users_file_is_refused(tmp_path: Path) -> None:
+    src, _names = _outputs(tmp_path)
+    out = tmp_path / "out"
+    report, pkg = tmp_path / "notes.json", tmp_path / "shot.usdz"
+    report.write_text('{"my": "notes"}\n')
+    pkg.write_bytes(b"PK\x05\x06" + bytes(18))   # the user's own (empty) zip
+    status, err = _cli("process", str(src), "-o", str(out), "-q", "--report", str(report))
+    assert status == 1 and "--report" in err and "usdies did not write" in err
+    assert report.read_text() == '{"my": "notes"}\n'
+    status, err = _cli("package", str(out / "shot.usda"), "-o", str(pkg))
+    assert status == 1 and f"{pkg}: a file usdies did not write" in err
+    assert pkg.read_bytes() == b"PK\x05\x06" + bytes(18)
+    for args in (["process", str(src), "-o", str(out), "-q", "--report", str(report)],
+                 ["package", str(out / "shot.usda"), "-o", str(pkg)]):
+        status, err = _cli(*args, "--overwrite")
+        assert status == 0, err
+        status, err = _cli(*args)   # usdies' own now: replaced without being told
+        assert status == 0, err
+    assert json.loads(report.read_text())["generator"].startswith("usdies ")
+
+
+# -- the same stage twice ---------------------------------------------------------------------
+def test_the_same_stage_given_twice_is_processed_once_with_one_note(tmp_path: Path) -> None:
+    """`usdies process shots/*.usda shots/hero.usda`: one stage, by two spellings and a
+    symlink, used to fail with "give the stages distinct names", printed twice."""
+    hero = build(tmp_path / "shots" / "hero.usda", {"L": {}})
+    other = build(tmp_path / "shots" / "other.usda", {"L": {}})
+    link = tmp_path / "hero-link.usda"
+    link.symlink_to(hero)
+    spelled = str(tmp_path / "shots" / "." / "hero.usda")
+    status, err = _cli("process", str(hero), str(other), spelled, str(link), "-o",
+                       str(tmp_path / "out"), "-q")
+    assert status == 0, err
+    assert err.count("note:") == 1 and "given 3 times" in err and "processed once" in err
+    assert "distinct names" not in err
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.usda")) == [
+        "hero.photometric.usda", "hero.usda", "other.photometric.usda", "other.usda"]
+
+
+# -- one message per cause ----------------------------------------------------------------------
+def test_the_terminal_says_each_distinct_problem_once_and_the_report_keeps_every_light(
+        tmp_path: Path) -> None:
+    """600 lights on 3 profiles, two of them with a problem every light using them shares (a
+    claim its data contradict, trailing tokens), and 100 lights naming a profile that is not
+    there: one line per distinct problem with the count and a few paths (it was one line per
+    light: 13,750 warning lines for a 50,000-light stage on 200 profiles)."""
+    from ies_text import ies_text
+
+    folder = tmp_path / "in" / "profiles"
+    folder.mkdir(parents=True)
+    (folder / "claims.ies").write_text(ies_text(lumens=10, candela=[[1000, 900, 800]]))
+    (folder / "trailing.ies").write_text(ies_text(trailer="1 2 3\n"))
+    lights: dict[str, dict[str, Any]] = {}
+    for k in range(600):
+        name = ("claims.ies", "trailing.ies", "spot.ies")[k % 3]
+        lights[f"L{k}"] = {S.FILE: (vt.Asset, Sdf.AssetPath(f"./profiles/{name}"))}
+    for k in range(100):
+        lights[f"Lost{k}"] = {S.FILE: (vt.Asset, Sdf.AssetPath("./profiles/gone.ies"))}
+    src = build(tmp_path / "in" / "shot.usda", lights)
+    report = tmp_path / "report.json"
+    status, err = _cli("process", str(src), "-o", str(tmp_path / "out"), "-q", "--report",
+                       str(report))
+    assert status == 1
+    lines = [line for line in err.splitlines() if line.strip()]
+    warnings = [line for line in lines if line.startswith("  warning: ")]
+    errors = [line for line in lines if line.startswith("  error: ")]
+    assert len(errors) == 1 and len(warnings) == 2, lines
+    assert errors[0].startswith("  error: 100 lights (/World/Lost0, /World/Lost1, /World/Lost2"
+                                " and 97 more) (profile ./profiles/gone.ies): ")
+    assert any(w.startswith("  warning: 200 lights (") and "flux-above-lamp-flux" in w
+               for w in warnings), warnings
+    assert any(w.startswith("  warning: 200 lights (") and "trailing-data" in w
+               for w in warnings), warnings
+    doc = json.loads(report.read_text())
+    assert len(doc["stages"][0]["warnings"]) == 400 and len(doc["stages"][0]["errors"]) == 100

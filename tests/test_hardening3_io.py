@@ -207,7 +207,8 @@ def test_a_stage_whose_profile_is_republished_never_ends_with_an_internal_error(
                     if light.status == "error":
                         assert str(spot) in light.message and \
                             "outside the folders" in light.message, light.message
-                shutil.rmtree(out / ".usdies", ignore_errors=True)   # every run does the work
+                for record in (out / ".usdies").glob("*.json"):   # every run does the work
+                    record.unlink()
         finally:
             stop(swapper)
     assert internal == [], internal[:3]

@@ -12,7 +12,7 @@ import contextlib
 import json
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any, TextIO
 
 from . import __version__
@@ -175,8 +175,10 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                       progress=False if args.quiet else None,
                       allow_roots=tuple(args.allow_root or ()), target=args.target,
                       layer_format=args.layer_format, shard=args.shard,
-                      strict=args.strict)
+                      strict=args.strict, overwrite=args.overwrite)
     for r in reports:
+        for note in r.notes:
+            print(f"note: {note}", file=err)
         if r.error:
             print(f"error: {r.error}", file=err)
             continue
@@ -186,11 +188,14 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         print(f"{r.stage} -> {r.output}: {len(r.lights) - len(bad)} light(s), "
               f"{r.profiles_distinct} distinct profile(s), {r.profiles_baked} baked"
               + (f", {len(bad)} error(s)" if bad else ""), file=out)
-        for lr in bad:
-            print(f"  error: {lr.message}", file=err)
-        for lr in r.lights:
-            for w in lr.warnings:
-                print(f"  warning: {lr.path}: {w}", file=err)
+        # each distinct problem once, with the lights that share it (the report keeps every
+        # light's own entry): a profile's claim is one line, not one per light that uses it
+        for who, text in _grouped((lr.path, lr.message[len(lr.path):]
+                                   if lr.message.startswith(lr.path) else f": {lr.message}")
+                                  for lr in bad):
+            print(f"  error: {who}{text}", file=err)
+        for who, text in _grouped((lr.path, f": {w}") for lr in r.lights for w in lr.warnings):
+            print(f"  warning: {who}{text}", file=err)
     if args.report:
         from ._atomic import atomic_write_bytes
 
@@ -201,7 +206,13 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                   "written over an input (choose another path)", file=err)
             return 1
 
-        doc = {"ok": all(r.ok for r in reports), "output": args.output,
+        if not args.overwrite and not _report_is_ours(args.report):
+            print(f"error: --report {args.report}: a file usdies did not write is there; it "
+                  "is never replaced: name another report file, or give --overwrite",
+                  file=err)
+            return 1
+        doc = {"generator": f"usdies {__version__}", "ok": all(r.ok for r in reports),
+               "output": args.output,
                "shard": f"{args.shard[0]}/{args.shard[1]}",
                "stages": [r.to_json() for r in reports],
                "lights": sum(len(r.lights) for r in reports),
@@ -223,6 +234,41 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
             print(f"error: --report {exc}", file=err)
             return 1
     return 0 if all(r.ok for r in reports) else 1
+
+
+GROUP_NAMES = 3
+"""Lights named on the line of a problem they share (the rest are counted)."""
+
+
+def _grouped(items: Iterable[tuple[str, str]]) -> list[tuple[str, str]]:
+    """(light path, problem text) pairs as (who, text), one per distinct text in the order
+    first met: who is the light's path, or for a text several lights share how many they are
+    and the first :data:`GROUP_NAMES` paths."""
+    groups: dict[str, list[str]] = {}
+    for path, text in items:
+        groups.setdefault(text, []).append(path)
+    out = []
+    for text, paths in groups.items():
+        if len(paths) == 1:
+            out.append((paths[0], text))
+            continue
+        more = f" and {len(paths) - GROUP_NAMES:,} more" if len(paths) > GROUP_NAMES else ""
+        out.append((f"{len(paths):,} lights ({', '.join(paths[:GROUP_NAMES])}{more})", text))
+    return out
+
+
+def _report_is_ours(path: str) -> bool:
+    """True when nothing is at `path`, or a run report usdies wrote (its generator says so;
+    a report of a usdies that wrote none has its keys)."""
+    if not os.path.lexists(path):
+        return True
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and (str(doc.get("generator", "")).startswith("usdies ")
+                                      or {"ok", "output", "shard", "stages"} <= set(doc))
 
 
 def _cmd_validate(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
@@ -310,7 +356,7 @@ def _cmd_package(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     try:
         contents = "profiles" if args.with_profiles else \
             "baked" if args.baked_only else "renderer"
-        notes = package(args.stage, args.output, contents=contents)
+        notes = package(args.stage, args.output, contents=contents, overwrite=args.overwrite)
     except Exception as exc:
         print(f"error: {exc}", file=err)
         return 1
@@ -472,6 +518,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-root", action="append", metavar="DIR",
                    help="a folder profiles may also be read from (besides the folders of the "
                         "stage's layers); repeatable")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace files in the way of the outputs (and the report) that usdies "
+                        "did not write; without it they are never replaced and the stage is "
+                        "refused")
     from .usd.interop import DEFAULT_TARGET, TARGETS
 
     p.add_argument("--layer-format", choices=("auto", "usda", "usdc"), default="auto",
@@ -512,6 +562,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="carry the baked textures only, for engines that read the baked "
                            "results alone: no IES file, and inputs:intensity 0 (UsdLux "
                            "renderers show the photometric lights off; a warning says so)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace a file at OUT.usdz that is not a package usdies wrote")
     p.set_defaults(run=_cmd_package)
     p = sub.add_parser("render", help="render a profile's diagrams or a processed stage")
     rsub = p.add_subparsers(dest="what", required=True)

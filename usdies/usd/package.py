@@ -20,9 +20,9 @@ in (:data:`CONTENTS`):
   ``inputs:intensity`` is authored 0 in the package (a renderer that cannot read the baked
   results shows them off, never as a bare sphere of a few candela), with a warning.
 
-The root layer of a package without the source profiles records its contents in its
-customLayerData (:data:`PACKAGE_KEY`), and usdies' validators then check the baked results
-without asking for the profiles.
+The root layer of a package records its contents in its customLayerData
+(:data:`PACKAGE_KEY`); without the source profiles, usdies' validators then check the baked
+results without asking for them.
 
 Either way the stage is localised by UsdUtils.LocalizeAsset into a folder, what the
 localisation loses is mended there (:func:`_repair_localised`: sublayer offsets inside the
@@ -56,13 +56,14 @@ __all__ = ["CONTENTS", "PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package", "m
 CONTENTS = ("renderer", "profiles", "baked")
 """What a package can carry (see the module notes); the first is the default."""
 PACKAGE_KEY = "usdies:package"
-"""customLayerData key of the root layer of a package without the source profiles (value
-``"renderer"`` or ``"baked"``: its contents)."""
+"""customLayerData key of the root layer of every package usdies writes: its contents (one of
+:data:`CONTENTS`)."""
 PROFILE_SUFFIXES = tuple(sorted({s for f in FORMATS.values() for s in f.suffixes}))
 """File endings of photometric profiles (those USD's file-extension validator refuses)."""
 
 
-def package(stage_path: str, output: str, *, contents: str = "renderer") -> list[str]:
+def package(stage_path: str, output: str, *, contents: str = "renderer",
+            overwrite: bool = False) -> list[str]:
     """Write `output` (.usdz) holding `stage_path` and what it depends on, atomically; the
     warnings about it (what a consumer of the package will miss), one line each.
 
@@ -73,7 +74,9 @@ def package(stage_path: str, output: str, *, contents: str = "renderer") -> list
     leaves out is removed and the asset paths to it emptied, the root layer of a package
     without the source profiles is marked with :data:`PACKAGE_KEY`, what the localisation
     loses is mended, and the folder is zipped as it is (:func:`_zip_folder`) and checked
-    against the stage (see the module notes).
+    against the stage (see the module notes). A file already at `output` is replaced only
+    when it is a package usdies wrote (its root layer carries :data:`PACKAGE_KEY`), or with
+    `overwrite`.
 
     Raises:
         UsdiesError: `contents` is not one of :data:`CONTENTS`, `output` is not a .usdz
@@ -92,6 +95,9 @@ def package(stage_path: str, output: str, *, contents: str = "renderer") -> list
     profiles = contents == "profiles"
     if not output.lower().endswith(".usdz"):
         raise UsdiesError(f"{output}: the package must be a .usdz file")
+    if not overwrite and os.path.lexists(output) and not _is_our_package(output):
+        raise UsdiesError(f"{output}: a file usdies did not write is there; it is never "
+                          "replaced: name another package, or give --overwrite")
     source = os.path.abspath(stage_path)
     if not os.path.isfile(source):
         raise UsdiesError(f"{stage_path}: no such stage")
@@ -153,14 +159,14 @@ def package(stage_path: str, output: str, *, contents: str = "renderer") -> list
             _write_inlined(folder, inlined)
         else:
             _leave_out(folder, keep_ies=contents == "renderer")
-            root = Sdf.Layer.FindOrOpen(os.path.join(folder, root_name))
-            if root is None:
-                raise UsdiesError(f"{stage_path}: the localised root layer is missing")
-            data = dict(root.customLayerData)
-            data[PACKAGE_KEY] = contents
-            root.customLayerData = data
-            if not root.Save():
-                raise UsdiesError(f"{stage_path}: cannot write the localised root layer")
+        root = Sdf.Layer.FindOrOpen(os.path.join(folder, root_name))
+        if root is None:
+            raise UsdiesError(f"{stage_path}: the localised root layer is missing")
+        data = dict(root.customLayerData)
+        data[PACKAGE_KEY] = contents   # (what it holds, and that usdies wrote it)
+        root.customLayerData = data
+        if not root.Save():
+            raise UsdiesError(f"{stage_path}: cannot write the localised root layer")
         with temporary_beside(output, ".usdz") as tmp:
             _zip_folder(folder, root_name, tmp, f"{stage_path}: cannot package the stage into "
                                                 f"{output}")
@@ -610,6 +616,17 @@ def mark_utf8_names(path: str) -> int:
             f.seek(central_flags)
             f.write(struct.pack("<H", flags))
     return len(marks)
+
+
+def _is_our_package(path: str) -> bool:
+    """True for a usdz whose root layer says usdies wrote it (:data:`PACKAGE_KEY`)."""
+    from pxr import Sdf
+
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(path)
+    except Exception:   # not a package USD reads
+        return False
+    return layer is not None and PACKAGE_KEY in layer.customLayerData
 
 
 def is_baked_package(stage: Any) -> bool:

@@ -44,6 +44,7 @@ from .controls import (
 from .instances import InstanceRef, instance_ref, wrapper_name
 from .interop import DEFAULT_TARGET, TARGETS
 from .layers import open_stage
+from .ledger import NotOurs, check_ours, note_written
 from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
 from .state import save_record, unchanged_report
@@ -124,6 +125,9 @@ class StageReport:
     unchanged: bool = False
     """Nothing the stage's last clean run depended on has changed and its outputs are as it
     wrote them (:mod:`.state`): they were kept, not computed again."""
+    notes: list[str] = field(default_factory=list)
+    """What the run did with the stage that is no problem (the same stage given twice,
+    processed once)."""
 
     @property
     def ok(self) -> bool:
@@ -202,7 +206,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
                   target: str = DEFAULT_TARGET,
                   batch_outputs: frozenset[str] = frozenset(),
                   layer_format: str = "auto",
-                  progress: Progress | None = None, strict: bool = False) -> StageReport:
+                  progress: Progress | None = None, strict: bool = False,
+                  overwrite: bool = False) -> StageReport:
     """Process one stage into `outdir` (see the module notes). Never raises for bad input:
     problems are in the report.
 
@@ -221,6 +226,9 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         strict: a profile whose claims its data contradict (:mod:`usdies.claims`: a
             declared flux, a pole, a downward fraction) fails its lights instead of being
             reported as a warning.
+        overwrite: replace files in the way of the outputs that usdies did not write
+            (:mod:`.ledger`); without it such a file refuses the stage (a layer) or the
+            lights that would write it (a texture, a renderer-facing profile).
 
     Raises:
         UsdiesError: `target` is not a known target (a usage error, not bad input).
@@ -273,7 +281,14 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         report.error = str(exc) if isinstance(exc, UsdiesError) else \
             f"{outdir}: cannot use the output folder: {exc.strerror or exc}"
         return report
+    try:   # (before anything is computed: a stage refused here writes nothing)
+        for path in (root_out, photo_out):
+            check_ours(outdir, path, overwrite=overwrite)
+    except NotOurs as exc:
+        report.error = f"{stage_path}: {exc}"
+        return report
     store = store or TextureStore(outdir)
+    store.overwrite = overwrite
     try:
         store.roots = allowed_roots(stage, allow_roots)
     except UsdiesError as exc:   # e.g. a configuration file that does not read
@@ -365,10 +380,16 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     root = root_layer(stage.GetRootLayer(), stage_path, photo_out, outdir)
     tick(stage_path, "writing", 0, total)
     try:
-        for name, wrapper in wrappers.items():
-            export_if_changed(wrapper, os.path.join(outdir, name))
-        export_if_changed(layer, photo_out)
-        export_if_changed(root, root_out)
+        written = [(os.path.join(outdir, name), wrapper) for name, wrapper in wrappers.items()]
+        written += [(photo_out, layer), (root_out, root)]
+        for path, _layer in written:
+            check_ours(outdir, path, overwrite=overwrite)
+        for path, out_layer in written:
+            export_if_changed(out_layer, path)
+            note_written(outdir, path)
+    except NotOurs as exc:
+        report.error = f"{stage_path}: {exc}"
+        return report
     except OSError as exc:
         report.error = (f"{stage_path}: cannot write the output {root_out}: "
                         f"{exc.strerror or exc}")
@@ -443,7 +464,7 @@ def _save_record(report: StageReport, settings: dict[str, Any], outdir: str, roo
                     watched_folders=sorted({os.path.dirname(c) for c in clip_layers}),
                     outputs=[o for o in outputs if os.path.isfile(o)],
                     report={k: v for k, v in asdict(report).items()
-                            if k not in ("stage", "output", "profiles_baked")})
+                            if k not in ("stage", "output", "profiles_baked", "notes")})
 
 
 class _Bars:
@@ -742,15 +763,15 @@ def _end_with_parent() -> None:
     threading.Thread(target=watch, name="usdies-parent-watch", daemon=True).start()
 
 
-def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str], str, bool]
+def _process_one(args: tuple[str, str, tuple[str, ...], str, frozenset[str], str, bool, bool]
                  ) -> StageReport:
-    stage_path, outdir, roots, target, outputs, layer_format, strict = args
+    stage_path, outdir, roots, target, outputs, layer_format, strict, overwrite = args
     store = _worker_stores.setdefault(outdir, TextureStore(os.path.abspath(outdir)))
     try:
         return process_stage(stage_path, outdir, store=store, allow_roots=roots, target=target,
                              batch_outputs=outputs, layer_format=layer_format,
                              progress=_worker_progress[0] if _worker_progress else None,
-                             strict=strict)
+                             strict=strict, overwrite=overwrite)
     except Exception as exc:  # a bug or a USD crash in one stage must not lose the others
         return StageReport(stage=stage_path, output=None,
                            error=f"{stage_path}: internal error: {type(exc).__name__}: {exc}")
@@ -769,7 +790,8 @@ def shard_of(stage_path: str, shards: int) -> int:
 def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | None = None,
             allow_roots: tuple[str, ...] = (),
             target: str = DEFAULT_TARGET, layer_format: str = "auto",
-            shard: tuple[int, int] = (1, 1), strict: bool = False) -> list[StageReport]:
+            shard: tuple[int, int] = (1, 1), strict: bool = False,
+            overwrite: bool = False) -> list[StageReport]:
     """Process many stages into `outdir`, in `jobs` parallel processes.
 
     `allow_roots`: folders profiles may be read from besides the stages' own; `target`: the
@@ -777,7 +799,7 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
     (see :func:`process_stage`). `shard` ``(i, n)``: process only the stages of shard `i` of
     `n` (:func:`shard_of`); the outputs are planned over all of `stages` all the same, so
     that shards of one list run on many machines into one folder refuse exactly what one run
-    of the whole list would. `strict`: see :func:`process_stage`.
+    of the whole list would. `strict`, `overwrite`: see :func:`process_stage`.
 
     A progress bar is shown on a terminal (`progress` None: when stderr is a TTY). Reports
     come back in the order of `stages` (those of the shard); a stage that fails never stops
@@ -797,6 +819,15 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
     show = sys.stderr.isatty() if progress is None else progress
     if target not in TARGETS:
         raise UsdiesError(f"unknown target {target!r}; known targets: {', '.join(TARGETS)}")
+    # one stage given twice (the same real path, by two spellings or a symlink) is one stage:
+    # processed once, under the first name, with a note
+    first: dict[str, str] = {}
+    again: dict[str, list[str]] = {}
+    for s in stages:
+        name = first.setdefault(os.path.realpath(s), s)
+        if name is not s:
+            again.setdefault(name, []).append(s)
+    stages = list(first.values())
     # every stage's outputs, planned before anything is written: two inputs that would write
     # the same output are refused (both), and no stage may write over another's input
     planned: dict[str, list[str]] = {}
@@ -821,7 +852,7 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
             refused[s] = (f"{s}: the run would write over this input (another stage's output "
                           "is named after it); choose another output folder")
     mine = [s for s in stages if shards == 1 or shard_of(s, shards) == index]
-    work = [(s, outdir, tuple(allow_roots), target, outputs, layer_format, strict)
+    work = [(s, outdir, tuple(allow_roots), target, outputs, layer_format, strict, overwrite)
             for s in mine if s not in refused]
     bars = _Bars(len(work)) if show else None
     reports: list[StageReport] = []
@@ -862,5 +893,11 @@ def process(stages: list[str], outdir: str, *, jobs: int = 1, progress: bool | N
         bars.close()
     _worker_stores.clear()
     done = iter(reports)
-    return [StageReport(stage=s, output=None, error=refused[s]) if s in refused else next(done)
-            for s in mine]
+    results = [StageReport(stage=s, output=None, error=refused[s]) if s in refused
+               else next(done) for s in mine]
+    for r in results:
+        if r.stage in again:
+            names = ", ".join(again[r.stage])
+            r.notes.append(f"{r.stage}: given {len(again[r.stage]) + 1} times (also as "
+                           f"{names}); processed once")
+    return results

@@ -25,6 +25,7 @@ from ..photometry import luminous_flux, projected_flux
 from ..profile import PhotometricProfile
 from .assets import check_roots, parse_profile, profile_sha256, read_asset
 from .interop import Target, renderer_profile
+from .ledger import check_ours, note_written
 
 __all__ = ["RendererFile", "TextureStore", "prepare_output"]
 
@@ -51,8 +52,13 @@ class TextureStore:
     ``<outdir>/textures`` and remembers the results (and the errors)."""
 
     def __init__(self, outdir: str) -> None:
+        self.outdir = outdir
+        """The output folder the store is in (its ledger says what usdies wrote there)."""
         self.textures = os.path.join(outdir, "textures")
         """The store's folder."""
+        self.overwrite = False
+        """Replace files in the store's way that usdies did not write (see :mod:`.ledger`);
+        set per stage."""
         self.roots: tuple[str, ...] | None = None
         """Folders profiles may be read from (None: anywhere); set per stage."""
         self.baked = 0
@@ -84,8 +90,7 @@ class TextureStore:
         if key in self._results or key in self._errors:
             return
         try:
-            result, profile, baked = _bake_into(self.textures, data, sha, resolved, layout,
-                                                tolerance)
+            result, profile, baked = _bake_into(self, data, sha, resolved, layout, tolerance)
         except UsdiesError as exc:
             self._errors[key] = exc
             return
@@ -115,27 +120,35 @@ class TextureStore:
             rp = renderer_profile(profile, target, tilt)
             if not _complete_ies(path, rp):   # (a file cut short by a full disk is not)
                 os.makedirs(self.textures, exist_ok=True)
+                check_ours(self.outdir, path, overwrite=self.overwrite)
                 write_ies(rp, path, version="2002")
+                note_written(self.outdir, path)
             self._renderer[key] = RendererFile(path, luminous_flux(rp).value,
                                                projected_flux(rp))
         return self._renderer[key]
 
 
-def _bake_into(textures: str, data: bytes, sha: str, resolved: str, layout: str,
+def _bake_into(store: TextureStore, data: bytes, sha: str, resolved: str, layout: str,
                tolerance: float) -> tuple[BakeResult, PhotometricProfile, bool]:
     """Parse and bake one profile into the store (a texture already there with the right
-    content is reused): the result, the profile and whether it was baked now."""
+    content is reused; anything else there is replaced only if usdies wrote it): the
+    result, the profile and whether it was baked now."""
     profile = parse_profile(data, resolved)
     name = hashlib.sha256(f"{sha}|{layout}|{tolerance!r}|{__version__}".encode()) \
         .hexdigest()[:24]
+    textures = store.textures
     os.makedirs(textures, exist_ok=True)
-    existing = [f for f in (os.path.join(textures, name + ext) for ext in (".png", ".exr"))
-                if os.path.isfile(f)]
+    candidates = [os.path.join(textures, name + ext) for ext in (".png", ".exr")]
+    existing = [f for f in candidates if os.path.isfile(f)]
     result = _read_baked(existing[0], profile) if existing else None
     if result is not None:
         return result, profile, False
-    return bake_profile(profile, os.path.join(textures, name), layout=layout,
-                        tolerance=tolerance), profile, True
+    for path in candidates:   # (the bake picks one of them)
+        check_ours(store.outdir, path, overwrite=store.overwrite)
+    result = bake_profile(profile, os.path.join(textures, name), layout=layout,
+                          tolerance=tolerance)
+    note_written(store.outdir, result.path)
+    return result, profile, True
 
 
 def _read_baked(path: str, profile: PhotometricProfile) -> BakeResult | None:
@@ -148,6 +161,7 @@ def _read_baked(path: str, profile: PhotometricProfile) -> BakeResult | None:
             return None   # a FIFO or a device would block OpenImageIO: baked anew over it
         inp = oiio.ImageInput.open(path)
         if inp is None:
+            oiio.geterror()   # (taken: OpenImageIO prints errors nobody took at exit)
             return None
         spec = inp.spec()
         # every pixel must decode: a file cut short (a full disk) keeps its header
