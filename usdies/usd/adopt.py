@@ -43,6 +43,7 @@ from ..errors import UsdiesError
 from ..formats import write_ies
 from ..photometry import luminous_flux
 from . import schema
+from . import values as V
 from .assets import allowed_roots, parse_profile, read_asset, relative_asset, unresolved_hint
 from .author import export_if_changed, root_layer
 from .interop import TARGETS, luminance, renderer_profile
@@ -58,8 +59,8 @@ class AdoptedLight:
 
     path: str
     """Prim path."""
-    file: str
-    """inputs:shaping:ies:file as authored."""
+    file: str | None
+    """inputs:shaping:ies:file as authored (None: not an asset path)."""
     status: str
     """``"adopted"`` or ``"error"`` or ``"skipped"``."""
     multiplier: float | None = None
@@ -88,23 +89,40 @@ class AdoptReport:
 
 
 def _ies_attr(prim: Any) -> Any:
+    """The light's IES file attribute, when it authors a value that is not an empty asset
+    path (of any type: a string there is the light's error, not no file)."""
     for name in ("inputs:shaping:ies:file", "shaping:ies:file"):   # older files: no inputs:
         attr = prim.GetAttribute(name)
-        if attr and attr.HasAuthoredValue() and attr.Get() is not None and attr.Get().path:
-            return attr
+        if attr and attr.HasAuthoredValue():
+            value = V.get(attr)
+            if value is not None and getattr(value, "path", None) != "":
+                return attr
     return None
 
 
 def _get(prim: Any, names: tuple[str, ...], default: Any, time: Any = None) -> Any:
     """The first of the attributes `names` that is authored, at `time` (None: the default
-    time, where an attribute with time samples only gives its fallback, as USD reads it)."""
+    time, where an attribute with time samples only gives its fallback, as USD reads it), as
+    it is (:mod:`.values` checks it); `default` where none is."""
     for name in names:
         attr = prim.GetAttribute(name)
         if attr and attr.HasAuthoredValue():
-            value = attr.Get() if time is None else attr.Get(time)
+            value = V.get(attr, time)
             if value is not None:
                 return value
     return default
+
+
+def _number(problems: list[str], prim: Any, names: tuple[str, ...], default: float,
+            time: Any = None, **limits: Any) -> float:
+    """A number input (the first authored of `names`), read by :func:`.values.number`."""
+    name = next((n for n in names if prim.GetAttribute(n).HasAuthoredValue()), names[0])
+    return V.number(problems, name, _get(prim, names, None, time), default, **limits)
+
+
+def _flag(problems: list[str], prim: Any, names: tuple[str, ...], time: Any = None) -> bool:
+    name = next((n for n in names if prim.GetAttribute(n).HasAuthoredValue()), names[0])
+    return V.flag(problems, name, _get(prim, names, None, time), False)
 
 
 _SIZE = {"SphereLight": ("inputs:radius", "radius"), "DiskLight": ("inputs:radius", "radius"),
@@ -126,10 +144,11 @@ def _world_area_scale(prim: Any, time: Any) -> float:
     m = UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(
         Usd.TimeCode.Default() if time is None else time)
     u, v = m.TransformDir(Gf.Vec3d(1, 0, 0)), m.TransformDir(Gf.Vec3d(0, 1, 0))
-    return float(Gf.Cross(u, v).GetLength())
+    return float(Gf.Cross(u, v).GetLength())   # (NaN or inf for a broken scale: refused)
 
 
-def _factor(prim: Any, light_type: str, normalize: bool, time: Any = None) -> float | None:
+def _factor(problems: list[str], prim: Any, light_type: str, normalize: bool,
+            time: Any = None) -> float | None:
     """Candela per unit of intensity x 2^exposure x Y x file candela (on the axis); with
     inputs:normalize off the emitter's area in world space (its transform's scale applied).
     None for a light type without one."""
@@ -137,13 +156,25 @@ def _factor(prim: Any, light_type: str, normalize: bool, time: Any = None) -> fl
         return None
     if normalize:
         return 0.25 if light_type == "SphereLight" else 1.0
+    size = {"minimum": 0.0, "maximum": V.FLOAT_MAX}
     if light_type == "RectLight":
-        area = float(_get(prim, ("inputs:width", "width"), 1.0, time)) \
-            * float(_get(prim, ("inputs:height", "height"), 1.0, time))
+        area = _number(problems, prim, ("inputs:width", "width"), 1.0, time, **size) \
+            * _number(problems, prim, ("inputs:height", "height"), 1.0, time, **size)
     else:   # a sphere's or a disk's projected area
-        r = float(_get(prim, ("inputs:radius", "radius"), 0.5, time))
+        r = _number(problems, prim, ("inputs:radius", "radius"), 0.5, time, **size)
         area = math.pi * r * r
-    return area * _world_area_scale(prim, time)
+    try:
+        scale = _world_area_scale(prim, time)
+    except Exception as exc:   # an xformOp of a type USD cannot compose: Tf's error
+        problems.append(f"its transform does not compose ({V.reason(exc)}); expected "
+                        "xformOps of the types UsdGeom gives them")
+        return 1.0
+    if not math.isfinite(scale):
+        problems.append(f"its world transform scales its area by {scale}; expected a finite "
+                        "scale (an xformOp on it or above it is not finite)")
+        return 1.0
+    return area * scale
+
 
 
 _MOST_FRAMES = 10_000
@@ -163,9 +194,9 @@ def _times(prim: Any, light_type: str) -> list[float]:
     times: set[float] = set()
     area_times: set[float] = set()
     normalize = prim.GetAttribute("inputs:normalize") or prim.GetAttribute("normalize")
-    values = [normalize.Get(), *(normalize.Get(t) for t in normalize.GetTimeSamples())] \
+    values = [V.get(normalize), *(V.get(normalize, t) for t in normalize.GetTimeSamples())] \
         if normalize else [False]
-    if not all(bool(v) for v in values):
+    if not all(v is True for v in values):
         for name in _SIZE.get(light_type, ()):
             attr = prim.GetAttribute(name)
             if attr:
@@ -210,10 +241,14 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     attr = _ies_attr(prim)
     if attr is None:
         return
-    asset = attr.Get()
     where = variant_path(str(prim.GetPath()), selections)
-    entry = AdoptedLight(where, asset.path, "error")
+    problems: list[str] = []
+    asset = V.asset(problems, attr.GetName(), V.get(attr))
+    entry = AdoptedLight(where, asset.path if asset is not None else None, "error")
     report.lights.append(entry)
+    if asset is None:
+        entry.message = "; ".join(problems)
+        return
     if prim.IsInstanceProxy():
         entry.status, entry.message = "skipped", ("inside an instance, which cannot be "
                                                   "overridden; adopt the asset itself")
@@ -235,21 +270,33 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     means: dict[bool, float] = {}
 
     def multiplier(time: Any) -> float | str:
-        """The multiplier at a stage time (None: the default time), or why there is none."""
-        normalize = bool(_get(prim, ("inputs:normalize", "normalize"), False, time))
-        factor = _factor(prim, light_type, normalize, time)
+        """The multiplier at a stage time (None: the default time), or why there is none
+        (each input that is not a finite value of its type and range, named)."""
+        problems: list[str] = []
+        normalize = _flag(problems, prim, ("inputs:normalize", "normalize"), time)
+        factor = _factor(problems, prim, light_type, normalize, time)
         assert factor is not None
-        color = tuple(float(c) for c in _get(prim, ("inputs:color", "color"), (1, 1, 1), time))
-        if bool(_get(prim, ("inputs:enableColorTemperature", "enableColorTemperature"), False,
-                     time)):   # what the light emits: the colour times its blackbody's
-            b = UsdLux.BlackbodyTemperatureAsRgb(float(_get(
-                prim, ("inputs:colorTemperature", "colorTemperature"), 6500.0, time)))
+        names = ("inputs:color", "color")
+        color = V.color(problems, next((n for n in names if prim.GetAttribute(n)
+                                        .HasAuthoredValue()), names[0]),
+                        _get(prim, names, None, time))
+        if _flag(problems, prim, ("inputs:enableColorTemperature", "enableColorTemperature"),
+                 time):   # what the light emits: the colour times its blackbody's
+            b = UsdLux.BlackbodyTemperatureAsRgb(_number(
+                problems, prim, ("inputs:colorTemperature", "colorTemperature"), 6500.0, time,
+                above=0.0, maximum=1e6))
             color = (color[0] * b[0], color[1] * b[1], color[2] * b[2])
-        m = (float(_get(prim, ("inputs:intensity", "intensity"), 1.0, time))
-             * 2.0 ** float(_get(prim, ("inputs:exposure", "exposure"), 0.0, time))
-             * luminance((color[0], color[1], color[2]), space) * factor)
-        if bool(_get(prim, ("inputs:shaping:ies:normalize", "shaping:ies:normalize"), False,
-                     time)):
+        intensity = _number(problems, prim, ("inputs:intensity", "intensity"), 1.0, time,
+                            minimum=-V.FLOAT_MAX, maximum=V.FLOAT_MAX)
+        exposure = _number(problems, prim, ("inputs:exposure", "exposure"), 0.0, time,
+                           minimum=-V.EXPOSURE_LIMIT, maximum=V.EXPOSURE_LIMIT)
+        shaping_normalize = _flag(problems, prim, ("inputs:shaping:ies:normalize",
+                                                   "shaping:ies:normalize"), time)
+        if problems:
+            return "; ".join(problems)
+        m = intensity * 2.0 ** exposure * luminance((color[0], color[1], color[2]), space) \
+            * factor
+        if shaping_normalize:
             v = profile.vertical_angles
             hemisphere = bool(v[-1] - v[0] <= 90.0 + math.degrees(0.1))
             if hemisphere not in means:
@@ -258,8 +305,9 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
             if not means[hemisphere] > 0:
                 return "the profile emits no light to normalise by"
             m /= means[hemisphere]
-        if not (math.isfinite(m) and m >= 0):
-            return f"the multiplier it needs is {m}; expected a finite number >= 0"
+        if not (V.fits_float(m) and m >= 0):
+            return (f"the multiplier it needs is {m:g}; expected a finite number >= 0 (that "
+                    "a 32-bit float holds)")
         return float(m)
 
     default = multiplier(None)
@@ -273,12 +321,15 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     if samples:
         notes.append(f"animated: the multiplier is authored at the {len(samples)} time(s) "
                      "its intensity, exposure, colour, size or transform is")
-    scale = _get(prim, ("inputs:shaping:ies:angleScale", "shaping:ies:angleScale"), 0.0)
+    ignored: list[str] = []   # (what is not carried over is only a note, whatever it holds)
+    scale = _number(ignored, prim, ("inputs:shaping:ies:angleScale", "shaping:ies:angleScale"),
+                    0.0)
     if scale:
         notes.append(f"its IES angle scale {scale:g} is not carried over")
-    cone = _get(prim, ("inputs:shaping:cone:angle", "shaping:cone:angle"), None)
-    if cone is not None and float(cone) < 180.0:
-        notes.append(f"its cone of {float(cone):g} degrees is not carried over")
+    cone = _number(ignored, prim, ("inputs:shaping:cone:angle", "shaping:cone:angle"), 180.0)
+    if cone < 180.0:
+        notes.append(f"its cone of {cone:g} degrees is not carried over")
+    notes += [f"{p} (not carried over)" for p in ignored]
     # the file as the usdlux renderers showed it, in usdies' frame: turned 180 degrees
     turned = renderer_profile(profile, TARGETS["usdlux"])
     name = hashlib.sha256(f"{profile.sha256}|adopt|{__version__}".encode()).hexdigest()[:24]
@@ -343,7 +394,15 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
 
     def visit(prim: Any, selections: tuple[Selection, ...]) -> None:
         if prim.HasAPI(UsdLux.LightAPI) and not prim.HasAPI(schema.API_NAME):
-            _adopt_light(prim, selections, layer, roots, profiles_dir, outdir, report)
+            before = len(report.lights)
+            try:
+                _adopt_light(prim, selections, layer, roots, profiles_dir, outdir, report)
+            except Exception as exc:   # a bug: it costs this light, not the stage
+                del report.lights[before:]
+                report.lights.append(AdoptedLight(
+                    variant_path(str(prim.GetPath()), selections), None, "error",
+                    message=f"internal error: {type(exc).__name__}: {exc} (a bug in usdies; the "
+                    "light is left as it was)"))
 
     it = iter(Usd.PrimRange.Stage(stage, predicate))
     for prim in it:

@@ -155,15 +155,27 @@ def wrapper_layer(asset: str, prim_path: str, lights: Sequence[tuple[str, Timeli
     return layer
 
 
-def root_layer(source_root: Any, stage_path: str, override_path: str, outdir: str) -> Any:
+def root_layer(source_root: Any, stage_path: str, override_path: str, outdir: str,
+               problems: list[str] | None = None) -> Any:
     """The processed stage's root layer: the input root layer's stage metadata (defaultPrim,
-    upAxis, metersPerUnit...) and the sublayers ``[override, input]``."""
+    upAxis, metersPerUnit...) and the sublayers ``[override, input]``. Metadata holding a
+    number that is not finite (``metersPerUnit = nan``) is not carried over (nothing
+    non-finite is authored): a line naming it is added to `problems`."""
     from pxr import Sdf
+
+    from .values import all_finite
 
     root = Sdf.Layer.CreateAnonymous(".usda")
     for key in source_root.pseudoRoot.ListInfoKeys():
         if key not in ("subLayers", "subLayerOffsets", "documentation"):
-            root.pseudoRoot.SetInfo(key, source_root.pseudoRoot.GetInfo(key))
+            value = source_root.pseudoRoot.GetInfo(key)
+            if not all_finite(value):
+                if problems is not None:
+                    problems.append(f"{stage_path}: the root layer's {key} is {value!r}; "
+                                    "expected finite numbers (not carried into the output, "
+                                    "where USD's fallback applies)")
+                continue
+            root.pseudoRoot.SetInfo(key, value)
     root.documentation = f"usdies output for {os.path.basename(stage_path)}"
     root.subLayerPaths.append("./" + os.path.basename(override_path))
     root.subLayerPaths.append(input_asset_path(

@@ -85,10 +85,14 @@ def _reprocess_hint(stage: Any, stage_path: str) -> str:
 
 
 def _get(prim: Any, name: str, code: Any, default: Any = None) -> Any:
+    """The attribute's value at `code` as it is (:mod:`.values` checks it), `default` where
+    it is not authored."""
+    from .values import get
+
     attr = prim.GetAttribute(name)
     if not attr or not attr.HasAuthoredValue():
         return default
-    v = attr.Get(code)
+    v = get(attr, code)
     return default if v is None else v
 
 
@@ -136,6 +140,7 @@ def blender_manifest(stage_path: str | os.PathLike[str],
     from pxr import Usd, UsdGeom
 
     from . import schema as S
+    from . import values as V
     from .controls import read_light
     from .interop import luminance
 
@@ -162,6 +167,9 @@ def blender_manifest(stage_path: str | os.PathLike[str],
 
     up = str(UsdGeom.GetStageUpAxis(stage))
     mpu = float(UsdGeom.GetStageMetersPerUnit(stage))
+    if not (math.isfinite(mpu) and mpu > 0):
+        raise UsdiesError(f"{path}: metersPerUnit is {mpu:g}; expected a finite number > 0 "
+                          "(Blender scales the stage into metres by it)")
     to_blender = to_blender_matrix(up, mpu)
     camera = next((str(p.GetPath()) for p in stage.Traverse() if p.IsA(UsdGeom.Camera)), None)
     code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
@@ -177,33 +185,53 @@ def blender_manifest(stage_path: str | os.PathLike[str],
                             "reason": "not processed (no baked results: the processor "
                                       "reported an error for this light)"})
             continue
-        intensity = _get(prim, "inputs:intensity", code)
+        problems = list(s.problems)
+        intensity = V.number(problems, "inputs:intensity", _get(prim, "inputs:intensity", code),
+                             math.nan, minimum=-V.FLOAT_MAX, maximum=V.FLOAT_MAX)
         kind = _BLENDER_TYPES.get(s.prim_type)
-        if kind is None or intensity is None:
+        if kind is None or _get(prim, "inputs:intensity", code) is None:
             skipped.append({"path": prim_path, "usd_type": s.prim_type,
                             "reason": f"a {s.prim_type or 'typeless'} light has no single "
                                       "intensity factor for Cycles (the processor authored no "
                                       "inputs:intensity): its photometry is not applied"})
             continue
-        ies = _get(prim, "inputs:shaping:ies:file", code)
+        ies = V.asset(problems, "inputs:shaping:ies:file",
+                      _get(prim, "inputs:shaping:ies:file", code))
+        normalize = V.flag(problems, "inputs:normalize", _get(prim, "inputs:normalize", code),
+                           False)
+        # (only the sizes of its type: the others are not read by anyone)
+        sizes = ("inputs:width", "inputs:height") if s.prim_type == "RectLight" \
+            else ("inputs:radius",)
+        radius, width, height = (
+            V.number(problems, name, _get(prim, name, code), fallback, minimum=0.0,
+                     maximum=V.FLOAT_MAX) if name in sizes else fallback
+            for name, fallback in (("inputs:radius", 0.5), ("inputs:width", 1.0),
+                                   ("inputs:height", 1.0)))
+        treat = V.flag(problems, "treatAsPoint", _get(prim, "treatAsPoint", code), False) \
+            if s.prim_type == "SphereLight" else False
+        xformable = UsdGeom.Xformable(prim)
+        try:
+            m = xformable.ComputeLocalToWorldTransform(code)
+            usd_cols = [[float(m[j][i]) for j in range(4)] for i in range(4)]   # rows -> cols
+        except Exception as exc:   # an xformOp of a type USD cannot compose
+            problems.append(f"its transform does not compose ({V.reason(exc)})")
+            usd_cols = []
+        if usd_cols and not all(map(math.isfinite, (x for col in usd_cols for x in col))):
+            problems.append("its world transform is not finite (an xformOp on it or above "
+                            "it is not)")
+        if problems:
+            skipped.append({"path": prim_path, "usd_type": s.prim_type,
+                            "reason": "; ".join(problems)})
+            continue
         ies_path = (ies.resolvedPath or "") if ies is not None else ""
         if not ies_path or not os.path.isfile(ies_path):
             raise UsdiesError(f"{path}: {prim_path}: the renderer IES file "
                               f"{ies.path if ies is not None else '(not authored)'} does not "
                               f"resolve to a file; reprocess the stage: {hint}")
-        normalize = bool(_get(prim, "inputs:normalize", code, False))
         if not normalize:
             raise UsdiesError(f"{path}: {prim_path}: inputs:normalize is off, which usdies "
                               f"process --target cycles turns on; reprocess it: {hint}")
-        xformable = UsdGeom.Xformable(prim)
-        m = xformable.ComputeLocalToWorldTransform(code)
-        usd_cols = [[float(m[j][i]) for j in range(4)] for i in range(4)]   # row vectors -> cols
-        radius = float(_get(prim, "inputs:radius", code, 0.5))
-        treat = bool(_get(prim, "treatAsPoint", code, False)) \
-            if s.prim_type == "SphereLight" else False
-        width = float(_get(prim, "inputs:width", code, 1.0))
-        height = float(_get(prim, "inputs:height", code, 1.0))
-        energy = math.pi * float(intensity)
+        energy = math.pi * intensity
         effective = energy * 2.0 ** s.exposure
         c = s.emitted_color()
         emitted = (float(c[0]), float(c[1]), float(c[2]))
@@ -219,7 +247,7 @@ def blender_manifest(stage_path: str | os.PathLike[str],
         entry: dict[str, Any] = {
             "path": prim_path, "name": prim.GetName(), "usd_type": s.prim_type,
             "blender_type": kind[0], "shape": kind[1], "ies_file": os.path.abspath(ies_path),
-            "intensity": float(intensity), "exposure": s.exposure, "color": list(emitted),
+            "intensity": intensity, "exposure": s.exposure, "color": list(emitted),
             "usd_color": list(s.color), "color_temperature": s.color_temperature,
             "color_space": s.color_space, "normalize": normalize,
             "radius": radius if s.prim_type in ("SphereLight", "DiskLight") else None,

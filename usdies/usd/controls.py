@@ -18,7 +18,7 @@ from . import schema as F
 from . import values as V
 from .assets import unresolved_hint
 
-__all__ = ["CONTROL_ATTRIBUTES", "EXPOSURE_LIMIT", "NO_PROFILE_TYPES", "SHAPING_NEUTRAL",
+__all__ = ["CONTROL_ATTRIBUTES", "NO_PROFILE_TYPES", "SHAPING_NEUTRAL",
            "LightError", "LightSettings", "check_controls", "color_space_of", "control_times",
            "inputs_hash", "read_light", "read_timeline", "stage_is_animated",
            "unreadable_light"]
@@ -31,10 +31,6 @@ time it is authored at (the bake settings are read at the default time)."""
 NO_PROFILE_TYPES = ("DistantLight", "DomeLight", "DomeLight_1", "PortalLight")
 """Light types a photometric profile means nothing on: they have no position to measure
 candela from (a distant light is a direction, a dome an environment)."""
-
-EXPOSURE_LIMIT = 126.0
-"""inputs:exposure is accepted from -126 to 126 stops: renderers compute 2^exposure in 32-bit
-floats, which hold it up to 2^127 (normal numbers from 2^-126)."""
 
 SHAPING_NEUTRAL = {
     "inputs:shaping:cone:angle": 180.0,
@@ -319,7 +315,8 @@ def _settings(prim: Any, values: dict[str, Any], space: str) -> LightSettings:
                            F.DEFAULT_TOLERANCE, above=0.0),
         color=color,
         exposure=V.number(problems, "inputs:exposure", values.get("inputs:exposure"), 0.0,
-                          minimum=-EXPOSURE_LIMIT, maximum=EXPOSURE_LIMIT, unit=" of stops"),
+                          minimum=-V.EXPOSURE_LIMIT, maximum=V.EXPOSURE_LIMIT,
+                          unit=" of stops"),
         color_space=space, shaping=tuple(shaping),
         color_temperature=V.number(problems, "inputs:colorTemperature",
                                    values.get("inputs:colorTemperature"), 6500.0, above=0.0,
@@ -362,9 +359,9 @@ def check_controls(s: LightSettings) -> None:
                          s.file)
     if s.mode == "mask" and not (s.desired_flux is not None and s.desired_flux > 0):
         raise LightError(f"mask mode needs {F.DESIRED_FLUX} > 0 lumens", s.file)
-    if s.layout not in F.LAYOUTS or not s.tolerance > 0:
-        raise LightError(f"bake layout must be one of {', '.join(F.LAYOUTS)} and tolerance > 0",
-                         s.file)
+    if s.layout not in F.LAYOUTS:
+        raise LightError(f"{F.BAKE_LAYOUT} must be one of {', '.join(F.LAYOUTS)}, not "
+                         f"{s.layout!r}", s.file)
 
 
 def inputs_hash(profile_sha256: str, s: LightSettings, target: str) -> str:

@@ -22,6 +22,7 @@ from typing import Any
 
 from ..errors import UsdiesError
 from .assets import split_package
+from .values import reason
 
 __all__ = ["check_regular", "open_layers", "open_stage"]
 
@@ -60,7 +61,7 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
     try:
         root = Sdf.Layer.FindOrOpen(stage_path)
     except Exception as exc:   # (a Tf error: the layer does not parse)
-        raise UsdiesError(usd_reason(exc)) from None
+        raise UsdiesError(reason(exc)) from None
     if root is None:
         return []
     opened = [root]
@@ -115,16 +116,6 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
                                   f"a layer (a value clip named by {layer.identifier} as "
                                   f"{asset})")
     return opened
-
-
-def usd_reason(exc: BaseException) -> str:
-    """What a USD exception says, without the C++ function and source line it comes from:
-    the message of its last error (USD's parse errors name the file, line and column)."""
-    text = str(exc).strip()
-    found = re.findall(r" : '(.*?)'\s*$", text, flags=re.MULTILINE | re.DOTALL)
-    lines = (found[-1] if found else text).strip().splitlines()
-    reason = lines[-1].strip() if lines else type(exc).__name__
-    return re.sub(r"pxrInternal_v\w+?__pxrReserved__::", "", reason)
 
 
 def _clip_specs(spec: Any) -> Iterator[Any]:
@@ -230,7 +221,7 @@ def open_stage(stage_path: str, search_assets: list[tuple[str, str]] | None = No
     try:
         stage = Usd.Stage.Open(stage_path, Usd.Stage.LoadAll)
     except Exception as exc:
-        raise UsdiesError(f"{stage_path}: cannot open the stage: {usd_reason(exc)}") from None
+        raise UsdiesError(f"{stage_path}: cannot open the stage: {reason(exc)}") from None
     del held
     if stage is None:
         raise UsdiesError(f"{stage_path}: cannot open the stage")

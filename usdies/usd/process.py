@@ -49,6 +49,7 @@ from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
 from .state import save_record, unchanged_report
 from .store import TextureStore, prepare_output
+from .values import reason
 from .variants import Selection, light_variant_sets, variant_path, walk_variants
 
 __all__ = ["LightReport", "Progress", "StageReport", "process", "process_stage",
@@ -377,7 +378,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     layer = override_layer(lights, os.path.basename(stage_path), retarget,
                            tick=lambda n: tick(stage_path, "authoring", n, len(lights)),
                            every=PROGRESS_EVERY)
-    root = root_layer(stage.GetRootLayer(), stage_path, photo_out, outdir)
+    root = root_layer(stage.GetRootLayer(), stage_path, photo_out, outdir, report.problems)
     tick(stage_path, "writing", 0, total)
     try:
         written = [(os.path.join(outdir, name), wrapper) for name, wrapper in wrappers.items()]
@@ -398,8 +399,8 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
         report.error = f"{stage_path}: cannot write the output {root_out}: {exc}"
         return report
     except Tf.ErrorException as exc:  # USD's writer: e.g. the disk is full
-        reason = "No space left on device" if "No space left" in str(exc) else _tf_message(exc)
-        report.error = f"{stage_path}: cannot write the output {root_out}: {reason}"
+        why = "No space left on device" if "No space left" in str(exc) else reason(exc)
+        report.error = f"{stage_path}: cannot write the output {root_out}: {why}"
         return report
     tick(stage_path, "writing", total, total)
     report.output = root_out
@@ -540,9 +541,9 @@ def _record(prim: Any, selections: tuple[Selection, ...], timed: bool,
     try:
         return _read(prim, selections, timed, memo, arcs)
     except Exception as exc:
-        reason = internal_error(exc, None).reason
+        why = internal_error(exc, None).reason
         return LightRecord(variant_path(str(prim.GetPath()), selections),
-                           LightKey(unreadable_light(prim, f"reading its controls: {reason}"),
+                           LightKey(unreadable_light(prim, f"reading its controls: {why}"),
                                     (), ()), 0, ())
 
 
@@ -703,11 +704,6 @@ def _with_holds(samples: list[tuple[float, LightResult]],
             out.append((t1 - HOLD, r0))
         out.append(nxt)
     return out
-
-
-def _tf_message(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return text[-1] if text else type(exc).__name__
 
 
 def _bake(s: LightSettings, store: TextureStore) -> str:

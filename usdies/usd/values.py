@@ -21,11 +21,15 @@ from __future__ import annotations
 import math
 from typing import Any
 
-__all__ = ["FLOAT_MAX", "UNREADABLE", "asset", "color", "describe", "fits_float", "flag",
-           "get", "number", "token"]
+__all__ = ["EXPOSURE_LIMIT", "FLOAT_MAX", "UNREADABLE", "all_finite", "asset", "color", "describe",
+           "fits_float", "flag", "get", "number", "reason", "token"]
 
 FLOAT_MAX = 3.4028234663852886e38
 """The largest finite 32-bit float: what USD's ``float`` attributes hold."""
+
+EXPOSURE_LIMIT = 126.0
+"""inputs:exposure is accepted from -126 to 126 stops: renderers compute 2^exposure in 32-bit
+floats, which hold it up to 2^127 (normal numbers from 2^-126)."""
 
 
 class _Unreadable:
@@ -49,8 +53,20 @@ def get(attr: Any, code: Any = None) -> Any:
     try:
         return attr.Get() if code is None else attr.Get(code)
     except Exception as exc:   # Tf.ErrorException, and whatever a broken clip gives
-        text = str(exc).strip().splitlines()
-        return _Unreadable(text[-1] if text else type(exc).__name__)
+        return _Unreadable(reason(exc))
+
+
+def reason(exc: BaseException) -> str:
+    """What an exception says, in one line; for USD's, without the C++ function and source
+    line it comes from: the message of its last error (USD's parse errors name the file,
+    line and column)."""
+    import re
+
+    text = str(exc).strip()
+    found = re.findall(r" : '(.*?)'\s*$", text, flags=re.MULTILINE | re.DOTALL)
+    lines = (found[-1] if found else text).strip().splitlines()
+    said = lines[-1].strip() if lines else type(exc).__name__
+    return re.sub(r"pxrInternal_v\w+?__pxrReserved__::", "", said)
 
 
 def describe(value: Any) -> str:
@@ -155,6 +171,26 @@ def asset(problems: list[str], name: str, value: Any) -> Any:
         problems.append(f"{name} is {describe(value)}; expected an asset path (@...@)")
         return None
     return value
+
+
+def all_finite(value: Any) -> bool:
+    """True when every number in `value` is finite: a scalar, a Gf vector, matrix or
+    quaternion, a Vt array, a list, a dict (metadata, customData) of them; other values (a
+    string, an asset path) hold none."""
+    if isinstance(value, bool) or value is None or isinstance(value, (str, bytes)):
+        return True
+    if isinstance(value, (int, float)):
+        return math.isfinite(value)
+    if isinstance(value, dict):
+        return all(all_finite(v) for v in value.values())
+    for part in ("GetReal", "GetImaginary"):   # a Gf quaternion
+        if hasattr(value, part) and not all_finite(getattr(value, part)()):
+            return False
+    try:
+        items = list(value)
+    except TypeError:
+        return True
+    return all(all_finite(v) for v in items)
 
 
 def fits_float(*values: float | None) -> bool:
