@@ -23,7 +23,8 @@ from .controls import SHAPING_NEUTRAL
 from .results import LightResult, Timeline
 from .schema import BAKED
 
-__all__ = ["export_if_changed", "override_layer", "root_layer", "wrapper_layer"]
+__all__ = ["SCENE_METADATA", "copy_metadata", "export_if_changed", "override_layer",
+           "root_layer", "wrapper_layer"]
 
 HASH = BAKED["inputs_hash"]
 _TYPES = {"texture": "Asset", "layout": "Token", "inputs_hash": "String", "target": "Token"}
@@ -163,24 +164,41 @@ def root_layer(source_root: Any, stage_path: str, override_path: str, outdir: st
     non-finite is authored): a line naming it is added to `problems`."""
     from pxr import Sdf
 
-    from .values import all_finite
-
     root = Sdf.Layer.CreateAnonymous(".usda")
-    for key in source_root.pseudoRoot.ListInfoKeys():
-        if key not in ("subLayers", "subLayerOffsets", "documentation"):
-            value = source_root.pseudoRoot.GetInfo(key)
-            if not all_finite(value):
-                if problems is not None:
-                    problems.append(f"{stage_path}: the root layer's {key} is {value!r}; "
-                                    "expected finite numbers (not carried into the output, "
-                                    "where USD's fallback applies)")
-                continue
-            root.pseudoRoot.SetInfo(key, value)
+    copy_metadata(source_root, root, stage_path, problems)
     root.documentation = f"usdies output for {os.path.basename(stage_path)}"
     root.subLayerPaths.append("./" + os.path.basename(override_path))
     root.subLayerPaths.append(input_asset_path(
         os.path.abspath(source_root.realPath or stage_path), outdir))
     return root
+
+
+SCENE_METADATA = ("defaultPrim", "upAxis", "metersPerUnit")
+"""What an output layer that is no stage's root (the override layer, read alone by a
+validator) carries of the input's metadata: what a layer's scene description means, without
+a key that would change how it composes (timeCodesPerSecond would rescale its samples)."""
+
+
+def copy_metadata(source: Any, layer: Any, stage_path: str, problems: list[str] | None = None,
+                  keys: tuple[str, ...] | None = None) -> None:
+    """Copy the layer metadata of `source` (the input's root layer) onto `layer`: every key
+    but the sublayers and documentation, or only `keys`. A value holding a number that is not
+    finite (``metersPerUnit = nan``) is not copied (nothing non-finite is authored): a line
+    naming it is added to `problems`."""
+    from .values import all_finite
+
+    for key in source.pseudoRoot.ListInfoKeys():
+        if key in ("subLayers", "subLayerOffsets", "documentation") or \
+                (keys is not None and key not in keys):
+            continue
+        value = source.pseudoRoot.GetInfo(key)
+        if not all_finite(value):
+            if problems is not None:
+                problems.append(f"{stage_path}: the root layer's {key} is {value!r}; expected "
+                                "finite numbers (not carried into the output, where USD's "
+                                "fallback applies)")
+            continue
+        layer.pseudoRoot.SetInfo(key, value)
 
 
 def input_asset_path(stage_file: str, outdir: str) -> str:
