@@ -194,6 +194,10 @@ REGRESSIONS = {
     "adopt: a parent scaled by nan": light(
         "inputs:intensity", "Float", 1.0, kind="adopt", light_type="DiskLight",
         parent=[attr("xformOp:scale", "Double3", [math.nan] * 3)]),
+    "adopt: an empty token in xformOpOrder (USD's raw verification error)": light(
+        "xformOpOrder", "TokenArray", [""], kind="adopt"),
+    "adopt: negative inputs:intensity (the message must name it)": light(
+        "inputs:intensity", "Float", -1.0, kind="adopt"),
     "adopt: vector3d[] inputs:shaping:ies:file": light(
         "inputs:shaping:ies:file", "Vector3dArray", [], kind="file-only"),
     "adopt: string inputs:shaping:ies:file": light(
