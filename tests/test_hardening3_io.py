@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 from pxr import Sdf
+from test_hardening2 import light_stage
 
 from usdies.errors import UsdiesError
 from usdies.usd import schema as S
@@ -22,21 +23,6 @@ from usdies.usd import schema as S
 ROOT = Path(__file__).resolve().parent.parent
 PROFILES = ROOT / "stages" / "profiles"
 vt = Sdf.ValueTypeNames
-
-
-def light_stage(path: Path, profile: str = "./profiles/spot.ies", lights: int = 2) -> Path:
-    """A stage of `lights` sphere lights shaped by `profile`."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    layer = Sdf.Layer.CreateNew(str(path))
-    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
-    layer.defaultPrim = "World"
-    for k in range(lights):
-        spec = Sdf.PrimSpec(world, f"L{k}", Sdf.SpecifierDef, "SphereLight")
-        spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(
-            prependedItems=["PhotometricLightAPI"]))
-        Sdf.AttributeSpec(spec, S.FILE, vt.Asset).default = Sdf.AssetPath(profile)
-    layer.Save()
-    return path
 
 
 def republishing(path: Path, target: Path, seconds: float = 15) -> subprocess.Popen[bytes]:
@@ -243,7 +229,7 @@ def test_equal_profiles_beside_different_tilt_files_get_their_own_results(
     assert a.read_bytes() == b.read_bytes()
     reference = {p: usdies.read_profile(p) for p in (a, b)}
     assert [float(reference[p].tilt.factors[0]) for p in (a, b)] == [1.0, 0.5]  # type: ignore[union-attr]
-    stage = light_stage(tmp_path / "shot" / "shot.usda", "./a/spot.ies", lights=1)
+    stage = light_stage(tmp_path / "shot" / "shot.usda", lights=1, profile="./a/spot.ies")
     layer = Sdf.Layer.FindOrOpen(str(stage))
     spec = Sdf.PrimSpec(layer.GetPrimAtPath("/World"), "L1", Sdf.SpecifierDef, "SphereLight")
     spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["PhotometricLightAPI"]))
