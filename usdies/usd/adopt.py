@@ -204,8 +204,11 @@ def _times(prim: Any, light_type: str) -> list[float]:
         p = prim
         while p and not p.IsPseudoRoot():
             xf = UsdGeom.Xformable(p)
-            if xf:
-                area_times.update(xf.GetTimeSamples())
+            try:
+                if xf:
+                    area_times.update(xf.GetTimeSamples())
+            except Exception:   # ops USD cannot read (an empty xformOpOrder entry): the
+                pass            # area's own read says so (_factor)
             p = p.GetParent()
     for name in _TIMED:
         attr = prim.GetAttribute(name)
@@ -287,7 +290,7 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
                 above=0.0, maximum=1e6))
             color = (color[0] * b[0], color[1] * b[1], color[2] * b[2])
         intensity = _number(problems, prim, ("inputs:intensity", "intensity"), 1.0, time,
-                            minimum=-V.FLOAT_MAX, maximum=V.FLOAT_MAX)
+                            minimum=0.0, maximum=V.FLOAT_MAX)
         exposure = _number(problems, prim, ("inputs:exposure", "exposure"), 0.0, time,
                            minimum=-V.EXPOSURE_LIMIT, maximum=V.EXPOSURE_LIMIT)
         shaping_normalize = _flag(problems, prim, ("inputs:shaping:ies:normalize",
@@ -401,8 +404,8 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
                 del report.lights[before:]
                 report.lights.append(AdoptedLight(
                     variant_path(str(prim.GetPath()), selections), None, "error",
-                    message=f"internal error: {type(exc).__name__}: {exc} (a bug in usdies; the "
-                    "light is left as it was)"))
+                    message=f"internal error: {type(exc).__name__}: {V.reason(exc)} (a bug in "
+                    "usdies; the light is left as it was)"))
 
     it = iter(Usd.PrimRange.Stage(stage, predicate))
     for prim in it:

@@ -543,8 +543,8 @@ def _is_light(prim: Any) -> bool:
 def internal_error(exc: Exception, file: str | None) -> LightError:
     """What a light gets when processing it raised where nothing should: a bug of usdies,
     named with its exception, that costs this light and not the stage's others."""
-    return LightError(f"internal error: {type(exc).__name__}: {exc} (a bug in usdies; the "
-                      "light is left unprocessed)", file)
+    return LightError(f"internal error: {type(exc).__name__}: {reason(exc)} (a bug in usdies; "
+                      "the light is left unprocessed)", file)
 
 
 def _record(prim: Any, selections: tuple[Selection, ...], timed: bool,

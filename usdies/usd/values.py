@@ -141,36 +141,31 @@ def color(problems: list[str], name: str, value: Any,
     return c
 
 
-def token(problems: list[str], name: str, value: Any, default: str) -> str:
-    """A token (a ``token`` or ``string`` attribute's text)."""
+def _typed(problems: list[str], name: str, value: Any, default: Any, kind: Any,
+           expected: str) -> Any:
     if value is None:
         return default
-    if not isinstance(value, str):
-        problems.append(f"{name} is {describe(value)}; expected a token")
+    if not isinstance(value, kind):
+        problems.append(f"{name} is {describe(value)}; expected {expected}")
         return default
     return value
+
+
+def token(problems: list[str], name: str, value: Any, default: str) -> str:
+    """A token (a ``token`` or ``string`` attribute's text)."""
+    return str(_typed(problems, name, value, default, str, "a token"))
 
 
 def flag(problems: list[str], name: str, value: Any, default: bool) -> bool:
     """A ``bool``: True or False, not a number standing for one."""
-    if value is None:
-        return default
-    if not isinstance(value, bool):
-        problems.append(f"{name} is {describe(value)}; expected a bool (true or false)")
-        return default
-    return value
+    return bool(_typed(problems, name, value, default, bool, "a bool (true or false)"))
 
 
 def asset(problems: list[str], name: str, value: Any) -> Any:
     """An asset path (``Sdf.AssetPath``), or None (with a problem for anything else)."""
-    if value is None:
-        return None
     from pxr import Sdf
 
-    if not isinstance(value, Sdf.AssetPath):
-        problems.append(f"{name} is {describe(value)}; expected an asset path (@...@)")
-        return None
-    return value
+    return _typed(problems, name, value, None, Sdf.AssetPath, "an asset path (@...@)")
 
 
 def all_finite(value: Any) -> bool:
