@@ -130,7 +130,10 @@ ASSETS = ("", "./profiles/spot.ies", "profiles/spot.ies", "./profiles/missing.ie
           "./profiles", "/nonexistent/lamp.ies", "./profiles/spot.ies[x]")
 COLOR_SPACES = ("lin_rec709_scene", "lin_ap1_scene", "srgb_rec709_scene", "raw", "data",
                 "identity", "bogus_space", "")
-TIMES = (0.0, 1.0, 2.0, 24.0, -1.0, 1.5, 1e6)
+TIMES = (0.0, 1.0, 2.0, 24.0, -1.0, 1.5, 1e6, 0.0, 1.0, 24.0, 5e-324, 1e300, math.inf,
+         -math.inf)
+"""Time codes of samples: Sdf takes infinite ones (and nan ones, but USD 26.11's crate
+writer then crashes with a segmentation fault, so no stage can carry them)."""
 LIGHT_TYPES = ("SphereLight", "DiskLight", "RectLight", "CylinderLight", "DistantLight",
                "DomeLight", "PortalLight", "", "LightAPI", "Xform")
 """Bad lights' prim types: "" a typeless prim, "LightAPI" a typeless prim with LightAPI."""
@@ -157,6 +160,7 @@ INVARIANTS = {
     "adopted-nonfinite": "adopt chose a non-finite or negative multiplier",
     "manifest-raises": "blender_manifest raised something else than UsdiesError",
     "manifest-not-strict-json": "the blender manifest is not strict JSON",
+    "crashes": "the process checking the stage died (a segmentation fault in USD...)",
 }
 """What every stage is held to (the name of each broken invariant is what is counted)."""
 
@@ -284,7 +288,7 @@ def _attr_case(name: str, rng: random.Random) -> dict[str, Any]:
     if how in ("default", "both"):
         a["default"] = value()
     if how in ("samples", "both"):
-        times = sorted(rng.sample(TIMES, rng.choice((1, 1, 2, 3))))
+        times = sorted(set(rng.sample(TIMES, rng.choice((1, 1, 2, 3)))))
         a["samples"] = [[t, *value()] for t in times]
     if name == "inputs:color" and rng.random() < 0.2:
         a["colorSpace"] = rng.choice(COLOR_SPACES)
@@ -967,6 +971,7 @@ def describe_case(case: dict[str, Any]) -> str:
 
 # -- the long run ----------------------------------------------------------------------------
 class _Worker:
+    scratch = ""
     folder = ""
     seed = 0
     ref: Reference | None = None
@@ -985,6 +990,7 @@ def _init_worker(scratch: str, seed: int, quiet: bool) -> None:
     import usdies  # noqa: F401  (registers the schema before USD builds its registry)
 
     w = _Worker
+    w.scratch = scratch
     w.folder = tempfile.mkdtemp(prefix=f"w{os.getpid()}-", dir=scratch)
     setup_folder(w.folder)
     w.seed, w.ref = seed, Reference()
@@ -996,6 +1002,8 @@ def _init_worker(scratch: str, seed: int, quiet: bool) -> None:
 def _run_one(index: int) -> dict[str, Any]:
     w = _Worker
     assert w.ref is not None
+    with open(os.path.join(w.scratch, f"{os.getpid()}.current"), "w") as f:
+        f.write(str(index))   # (which stage a worker that dies was on: see _stages)
     case = case_for(w.seed, index)
     t0 = time.perf_counter()
     stats: Counter[str] = Counter()
@@ -1026,6 +1034,60 @@ def _run_one(index: int) -> dict[str, Any]:
     return {"index": index, "seconds": seconds, "failures": fails, "minimal": minimal,
             "clean": len(case["clean"]), "bad": len(case["bad"]), "signatures": sigs,
             "stats": dict(stats)}
+
+
+def _crashed(index: int, status: str) -> dict[str, Any]:
+    case = case_for(_Worker.seed, index)
+    f = Failure(invariant="crashes", detail=f"the process checking stage {index} died ({status})",
+                exception=status, where="?", path=None)
+    return {"index": index, "seconds": 0.0, "failures": [f], "minimal": {},
+            "clean": len(case["clean"]), "bad": len(case["bad"]),
+            "signatures": [signature(f)], "stats": {}}
+
+
+def _dead(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except OSError:
+        return True
+
+
+def _stages(total: int, jobs: int, scratch: str, seed: int, quiet: bool):  # type: ignore[no-untyped-def]
+    """Every stage's result, from `jobs` worker processes. A worker that dies (a segmentation
+    fault in USD) costs its stage only: that stage is reported as a crash (each worker
+    writes the stage it is on to ``<pid>.current``), the pool is made again and the stages
+    not done yet go on in it."""
+    ctx = multiprocessing.get_context("fork")
+    _Worker.seed = seed
+    remaining = set(range(total))
+    while remaining:
+        with ctx.Pool(jobs, initializer=_init_worker, initargs=(scratch, seed, quiet)) as pool:
+            it = pool.imap_unordered(_run_one, sorted(remaining))   # (chunks of 1: .next)
+            while remaining:
+                try:
+                    r = it.next(timeout=2.0)
+                except StopIteration:
+                    break
+                except multiprocessing.TimeoutError:
+                    dead = [(int(name.split(".")[0]), os.path.join(scratch, name))
+                            for name in os.listdir(scratch) if name.endswith(".current")]
+                    dead = [(pid, path) for pid, path in dead if _dead(pid)]
+                    if not dead:
+                        continue
+                    for pid, path in dead:
+                        with open(path) as f:
+                            index = int(f.read())
+                        os.remove(path)
+                        remaining.discard(index)
+                        yield _crashed(index, f"worker {pid} died")
+                    break   # the pool lost that worker's other stages too: a new pool
+                remaining.discard(r["index"])
+                yield r
+            pool.terminate()
+        for name in os.listdir(scratch):
+            if name.endswith(".current"):
+                os.remove(os.path.join(scratch, name))
 
 
 def repro(spec: str, keep: str | None) -> int:
@@ -1073,12 +1135,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     outcomes: Counter[str] = Counter()
     slowest = 0.0
     step = max(1, args.stages // 20)
-    ctx = multiprocessing.get_context("fork")
-    with open(args.failures, "w") as log, \
-            ctx.Pool(args.jobs, initializer=_init_worker,
-                     initargs=(scratch.name, args.seed, not args.verbose)) as pool:
-        for n, r in enumerate(pool.imap_unordered(_run_one, range(args.stages), chunksize=8),
-                              1):
+    with open(args.failures, "w") as log:
+        for n, r in enumerate(_stages(args.stages, args.jobs, scratch.name, args.seed,
+                                      not args.verbose), 1):
             clean += r["clean"]
             bad += r["bad"]
             outcomes.update(r["stats"])

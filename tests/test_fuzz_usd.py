@@ -198,6 +198,9 @@ REGRESSIONS = {
         "xformOpOrder", "TokenArray", [""], kind="adopt"),
     "adopt: negative inputs:intensity (the message must name it)": light(
         "inputs:intensity", "Float", -1.0, kind="adopt"),
+    "adopt: intensity 3.4e38 at 2 stops (the product overflows a float; name the inputs)":
+        light("inputs:intensity", "Float", 3.4e38, kind="adopt", light_type="DiskLight",
+              more=[attr("inputs:exposure", "Float", 2.0)]),
     "adopt: vector3d[] inputs:shaping:ies:file": light(
         "inputs:shaping:ies:file", "Vector3dArray", [], kind="file-only"),
     "adopt: string inputs:shaping:ies:file": light(
@@ -312,3 +315,29 @@ def test_the_long_run_prints_its_figures_and_writes_its_failures(
     assert all(row["invariant"] in fuzz_usd.INVARIANTS for row in rows)
     for c in figures["classes"].values():   # each class's smallest case, and how to rerun it
         assert c["repro"].startswith("--repro ")
+
+
+def test_a_stage_whose_worker_dies_is_counted_and_the_run_goes_on(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A segmentation fault in USD kills the worker process: that stage is a crash, the
+    others are all checked (the workers are forked, so they see this patch)."""
+    import faulthandler
+    import os
+    import signal
+
+    def check(case: dict[str, Any], folder: str, ref: fuzz_usd.Reference, *, name: str = "s",
+              **_kw: Any) -> list[fuzz_usd.Failure]:
+        if name == "s3":
+            faulthandler.disable()   # (pytest's: it would print the dead worker's stack)
+            os.kill(os.getpid(), signal.SIGSEGV)
+        return []
+
+    monkeypatch.setattr(fuzz_usd, "check_case", check)
+    failures = tmp_path / "failures.jsonl"
+    status = fuzz_usd.main(["--stages", "10", "--jobs", "2", "--failures", str(failures)])
+    figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert status == 1
+    assert figures["stages"] == 10 and figures["failing_stages"] == 1
+    assert figures["by_invariant"] == {"crashes": 1}
+    assert [json.loads(line)["index"] for line in failures.read_text().splitlines()] == [3]
