@@ -309,8 +309,10 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
                 return "the profile emits no light to normalise by"
             m /= means[hemisphere]
         if not (V.fits_float(m) and m >= 0):
-            return (f"the multiplier it needs is {m:g}; expected a finite number >= 0 (that "
-                    "a 32-bit float holds)")
+            area = "" if normalize else " and its size and transform (inputs:normalize off)"
+            return (f"the multiplier it needs is {m:g} (inputs:intensity {intensity:g} x "
+                    f"2^inputs:exposure {exposure:g}{area}); expected a finite number >= 0 "
+                    "that a 32-bit float holds")
         return float(m)
 
     default = multiplier(None)
