@@ -7,8 +7,15 @@ layer authors (in every variant), and refuses a layer that is not a regular file
 anything reads it; the layers it opened stay open while the caller holds them, so opening the
 stage afterwards reads nothing twice. Value clips are no composition arc, yet USD opens their
 layers as it composes the stage (every clip of a set without a manifest, to make one): the
-clips every layer authors (``clips`` metadata: asset paths, manifests, templates) are checked
-alike, though not opened (USD reads a clip's own opinions only, never its arcs).
+clips every layer authors (``clips`` metadata: asset paths, manifests, templates, in every
+clip set, active or not) are checked alike, a template's frames looked for where USD looks
+(beside the layer, and on the search path for a search-path template). USD reads a clip's
+own opinions only, but UsdUtils (usdies package, and USD's validators behind usdies validate)
+follows every layer any asset path names, a clip layer's arcs and clips and an asset-valued
+attribute naming a layer included: a clip layer that may name others (text holding an ``@``
+or the word "clip", or any binary one) is opened and walked like a layer, and so is a layer
+file an asset value names (found in a text layer's bytes, in C, or by
+UsdUtils.ExtractExternalReferences in a binary one).
 """
 
 from __future__ import annotations
@@ -66,7 +73,6 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
         return []
     opened = [root]
     found_at: dict[str, Any] = {root.identifier: root}   # resolved path -> layer (or None)
-    clips: set[str] = set()
     resolver = Ar.GetResolver()
     # Expression variables as USD composes them: a layer stack's come from its root layer
     # (a sublayer's own are ignored), and a referenced or payloaded layer roots a stack of its
@@ -106,15 +112,36 @@ def open_layers(stage_path: str, search_assets: list[tuple[str, str]] | None = N
             if key not in walked:
                 walked.add(key)
                 queue.append((found, inner))
-        for asset in _clip_assets(layer, variables):
-            identifier = layer.ComputeAbsolutePath(asset)
-            for path in _template_matches(identifier) if "#" in asset else [identifier]:
+        data = _text_bytes(layer)
+        named = [(a, f"a layer (a value clip named by {layer.identifier} as {a})", True)
+                 for a in _clip_assets(layer, variables, data)]
+        named += [(a, f"a layer (an asset path in {layer.identifier}: {a})", False)
+                  for a in _layer_asset_paths(layer, variables, data)]
+        for asset, expected, clip in named:
+            if clip and "#" in asset:
+                paths = _template_matches(layer, asset)
+            else:
+                paths = [layer.ComputeAbsolutePath(asset)]
+            for path in paths:
                 resolved = str(resolver.Resolve(path)) if path else ""
-                if resolved and resolved not in found_at and resolved not in clips:
-                    clips.add(resolved)   # checked, not opened: USD reads no arc of a clip
-                    check_regular(split_package(resolved)[0],
-                                  f"a layer (a value clip named by {layer.identifier} as "
-                                  f"{asset})")
+                if not resolved or resolved in found_at:
+                    continue
+                check_regular(split_package(resolved)[0], expected)
+                found = None
+                if _may_name_assets(resolved):   # (else it names no layer: left to USD)
+                    try:
+                        found = Sdf.Layer.FindOrOpen(resolved)
+                    except Exception:   # (Tf errors: USD reports it, if it reads it)
+                        found = None
+                found_at[resolved] = found
+                if found is None:
+                    continue
+                opened.append(found)
+                inner = {**dict(found.expressionVariables), **variables}
+                key = (resolved, _variables_key(inner))
+                if key not in walked:
+                    walked.add(key)
+                    queue.append((found, inner))
     return opened
 
 
@@ -154,28 +181,46 @@ def evaluated(expression: str, variables: dict[str, Any]) -> str:
 def authors_clips(layer: Any) -> bool:
     """True when `layer` authors value clips (``clips`` metadata on any prim spec, variants
     included)."""
-    return _may_author_clips(layer) and next(_clip_specs(layer.pseudoRoot), None) is not None
+    data = _text_bytes(layer)
+    return (data is None or b"clip" in data) and \
+        next(_clip_specs(layer.pseudoRoot), None) is not None
 
 
-def _may_author_clips(layer: Any) -> bool:
-    """False for a text layer on disk whose bytes do not hold the word "clip" (looked for in
-    C, where walking its prims costs microseconds each): it authors no value clips."""
+def _text_bytes(layer: Any) -> bytes | None:
+    """The bytes of a text layer on disk (``.usda``, not in a package), else None (a binary
+    layer, or one not read from a file: its specs must be walked)."""
     path = layer.realPath
     if path and path.endswith(".usda") and "[" not in layer.identifier:
         try:
             with open(path, "rb") as f:   # a regular file: checked before Sdf opened it
-                return b"clip" in f.read()
+                return f.read()
         except OSError:
-            return False
-    return True
+            return b""
+    return None
 
 
-def _clip_assets(layer: Any, variables: dict[str, Any]) -> list[str]:
+def _may_name_assets(path: str) -> bool:
+    """False for a text layer file (``.usda``) whose bytes hold neither an ``@`` nor the word
+    "clip" (looked for in C): it names no asset, no sublayer, no clip (a template's path is a
+    string, in ``clips``), so it need not be opened to be walked. A layer file of another kind
+    (binary, or of another format) may name some."""
+    if not path.endswith(".usda") or "[" in path:
+        return True
+    try:
+        with open(path, "rb") as f:   # a regular file: checked just before
+            data = f.read()
+    except OSError:
+        return False
+    return b"@" in data or b"clip" in data
+
+
+def _clip_assets(layer: Any, variables: dict[str, Any], data: bytes | None = None
+                 ) -> list[str]:
     """The asset paths of the value clips `layer` authors: every clip set's clips, manifest and
     template (a template with its ``#`` frame digits, as authored). A text layer that does not
-    hold the word "clip" authors none (looked for in its bytes, in C); any other is walked
-    prim by prim."""
-    if not _may_author_clips(layer):
+    hold the word "clip" authors none (looked for in its bytes, `data`, in C); any other is
+    walked prim by prim."""
+    if data is not None and b"clip" not in data:
         return []
     out: list[str] = []
     for spec in _clip_specs(layer.pseudoRoot):
@@ -190,18 +235,110 @@ def _clip_assets(layer: Any, variables: dict[str, Any]) -> list[str]:
     return [evaluated(a, variables) if a.startswith("`") else a for a in out if a]
 
 
+_LAYER_EXTENSIONS: list[bytes] = []   # made once
+
+
+def _layer_extensions() -> tuple[bytes, ...]:
+    """The extensions of the file formats Sdf reads (b".usda", b".usdc", ...), lower case."""
+    if not _LAYER_EXTENSIONS:
+        from pxr import Sdf
+
+        _LAYER_EXTENSIONS.extend(sorted(
+            ("." + e.lower()).encode() for e in Sdf.FileFormat.FindAllFileFormatExtensions()))
+    return tuple(_LAYER_EXTENSIONS)
+
+
+def _text_asset_paths(data: bytes) -> list[str]:
+    """The asset paths in a text layer's bytes that end with a layer file's extension (or a
+    package's layer, ``x.usdz[y.usda]``), and every variable expression (``@`...`@``): a
+    superset, found at each extension (``bytes.find``, in C) back to the ``@`` (or ``@@@``)
+    before it on its line, so that an ``@`` in a string elsewhere cannot hide one."""
+    exts = _layer_extensions()
+    low = data.lower()
+    out: list[str] = []
+    for prefix in sorted({e for e in exts if not any(o != e and e.startswith(o) for o in exts)}):
+        at = low.find(prefix)
+        while at >= 0:
+            for ext in exts:
+                if not low.startswith(ext, at):
+                    continue
+                end = at + len(ext)
+                if low[end:end + 1] == b"[":   # a package's layer
+                    close = low.find(b"]", end)
+                    end = close + 1 if close >= 0 else end
+                line = data.rfind(b"\n", 0, at) + 1
+                if data.startswith(b"@@@", end):
+                    start = data.rfind(b"@@@", line, at)
+                    if start >= 0:
+                        out.append(data[start + 3:end].decode("utf-8", "replace"))
+                elif data.startswith(b"@", end):
+                    start = data.rfind(b"@", line, at)
+                    if start >= 0:
+                        out.append(data[start + 1:end].decode("utf-8", "replace"))
+            at = low.find(prefix, at + 1)
+    at = data.find(b"@`")
+    while at >= 0:
+        end = data.find(b"`@", at + 2)
+        if end < 0:
+            break
+        out.append(data[at + 1:end + 1].decode("utf-8", "replace"))
+        at = data.find(b"@`", end + 2)
+    return out
+
+
+def _layer_asset_paths(layer: Any, variables: dict[str, Any], data: bytes | None) -> list[str]:
+    """The asset paths `layer` authors (attribute values, metadata, clips, arcs alike) that
+    name a layer file (an extension Sdf reads, or a package's layer ``x.usdz[y.usda]``):
+    UsdUtils opens each as a layer to follow its own. Found in a text layer's bytes (`data`,
+    in C: a superset, the arcs among them walked already); in a binary layer by
+    UsdUtils.ExtractExternalReferences (C++, opens nothing)."""
+    if data is not None:
+        found = _text_asset_paths(data)
+    else:
+        from pxr import UsdUtils
+
+        try:
+            subs, refs, payloads = UsdUtils.ExtractExternalReferences(layer.identifier)
+        except Exception:   # (Tf errors: the layer's own arcs are walked regardless)
+            return []
+        found = [*subs, *refs, *payloads]
+    exts = tuple(e.decode() for e in _layer_extensions())
+    out = []
+    for asset in found:
+        asset = evaluated(asset, variables) if asset.startswith("`") else asset
+        name = asset.split("[", 1)[0] if asset.endswith("]") else asset
+        if asset and name.lower().endswith(exts):
+            out.append(asset)
+    return out
+
+
 _FRAME_DIGITS = re.compile(r"#+(?:\.#+)?")
 
 
-def _template_matches(identifier: str) -> list[str]:
+def _template_matches(layer: Any, template: str) -> list[str]:
     """The files on disk that a clip template's path (``#`` for each frame digit, ``#.###``
-    for subframes) names, whatever their frames: a superset of those the template's times
-    select."""
-    if "://" in identifier or not os.path.isabs(identifier):
+    for subframes), authored in `layer`, names, whatever their frames: a superset of those the
+    template's times select. Looked for where USD looks for each frame: anchored beside the
+    layer and, for a search-path template (no ``./`` or ``../``), in each folder of the
+    default search path too (USD anchors a frame that is beside the layer, else searches)."""
+    if "://" in template:
         return []
-    pattern = glob.escape(identifier)
-    pattern = _FRAME_DIGITS.sub("*", pattern)
-    return sorted(glob.glob(pattern))[:100_000]
+    if os.path.isabs(template):
+        bases = [template]
+    else:
+        bases = []
+        real = layer.realPath
+        if real and "[" not in layer.identifier:   # (a package's layers: no FIFO inside)
+            bases.append(os.path.join(os.path.dirname(real), template))
+        if not template.startswith(("./", "../")):
+            bases += [os.path.join(folder, template) for folder in
+                      os.environ.get("PXR_AR_DEFAULT_SEARCH_PATH", "").split(os.pathsep)
+                      if folder]
+    out: list[str] = []
+    for base in bases:
+        pattern = _FRAME_DIGITS.sub("*", glob.escape(os.path.normpath(base)))
+        out.extend(sorted(glob.glob(pattern))[:100_000])
+    return out
 
 
 def open_stage(stage_path: str, search_assets: list[tuple[str, str]] | None = None) -> Any:
