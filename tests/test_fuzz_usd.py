@@ -225,9 +225,12 @@ REGRESSIONS = {
 light), named by what it authors."""
 
 
-@pytest.mark.parametrize("case", list(REGRESSIONS.values()), ids=list(REGRESSIONS))
-def test_regression(case: dict[str, Any], folder: str, reference: fuzz_usd.Reference) -> None:
-    found = run(case, folder, reference)
+@pytest.mark.parametrize("name", list(REGRESSIONS))
+def test_regression(name: str, folder: str, reference: fuzz_usd.Reference) -> None:
+    case = REGRESSIONS[name]
+    # (processed for cycles and read by the Blender manifest where that is the point)
+    found = run(case, folder, reference,
+                manifest=name.startswith("manifest") or "metersPerUnit" in name)
     assert not found, summary([("regression", case, f) for f in found])
 
 
