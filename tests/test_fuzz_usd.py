@@ -201,6 +201,9 @@ REGRESSIONS = {
     "adopt: intensity 3.4e38 at 2 stops (the product overflows a float; name the inputs)":
         light("inputs:intensity", "Float", 3.4e38, kind="adopt", light_type="DiskLight",
               more=[attr("inputs:exposure", "Float", 2.0)]),
+    "adopt: a radius sampled at 3.4e38 (the area overflows; name inputs:radius)": light(
+        "inputs:radius", "Float", None, kind="adopt", light_type="DiskLight",
+        samples=[(1.0, "Float", 3.4e38)]),
     "adopt: vector3d[] inputs:shaping:ies:file": light(
         "inputs:shaping:ies:file", "Vector3dArray", [], kind="file-only"),
     "adopt: string inputs:shaping:ies:file": light(
