@@ -309,7 +309,9 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
                 return "the profile emits no light to normalise by"
             m /= means[hemisphere]
         if not (V.fits_float(m) and m >= 0):
-            area = "" if normalize else " and its size and transform (inputs:normalize off)"
+            sizes = " and ".join(n for n in _SIZE[light_type] if n.startswith("inputs:"))
+            area = "" if normalize else (f" x the world-space area {factor:g} of {sizes} and "
+                                         "its transform: inputs:normalize is off")
             return (f"the multiplier it needs is {m:g} (inputs:intensity {intensity:g} x "
                     f"2^inputs:exposure {exposure:g}{area}); expected a finite number >= 0 "
                     "that a 32-bit float holds")
