@@ -23,8 +23,8 @@ from .controls import SHAPING_NEUTRAL
 from .results import LightResult, Timeline
 from .schema import BAKED
 
-__all__ = ["SCENE_METADATA", "copy_metadata", "export_if_changed", "override_layer",
-           "root_layer", "wrapper_layer"]
+__all__ = ["SCENE_METADATA", "copy_metadata", "describe_scene", "export_if_changed",
+           "override_layer", "root_layer", "wrapper_layer"]
 
 HASH = BAKED["inputs_hash"]
 _TYPES = {"texture": "Asset", "layout": "Token", "inputs_hash": "String", "target": "Token"}
@@ -199,6 +199,17 @@ def copy_metadata(source: Any, layer: Any, stage_path: str, problems: list[str] 
                                 "fallback applies)")
             continue
         layer.pseudoRoot.SetInfo(key, value)
+
+
+def describe_scene(layer: Any, stage: Any) -> None:
+    """Give the override `layer` of `stage` what a validator reading it alone asks of a file:
+    the input's :data:`SCENE_METADATA`, and its default prim's spec the type the prim
+    composes to (what its opinion already is, so nothing composes otherwise)."""
+    copy_metadata(stage.GetRootLayer(), layer, "", keys=SCENE_METADATA)
+    top = layer.GetPrimAtPath(f"/{layer.defaultPrim}") if layer.defaultPrim else None
+    composed = stage.GetPrimAtPath(top.path) if top is not None else None
+    if top is not None and not top.typeName and composed:
+        top.typeName = composed.GetTypeName()
 
 
 def input_asset_path(stage_file: str, outdir: str) -> str:

@@ -31,14 +31,7 @@ from ..errors import UsdiesError
 from ..formats.ies import tilt_file
 from . import schema
 from .assets import allowed_roots
-from .author import (
-    SCENE_METADATA,
-    copy_metadata,
-    export_if_changed,
-    override_layer,
-    root_layer,
-    wrapper_layer,
-)
+from .author import describe_scene, export_if_changed, override_layer, root_layer, wrapper_layer
 from .controls import (
     LightError,
     LightSettings,
@@ -385,13 +378,7 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     layer = override_layer(lights, os.path.basename(stage_path), retarget,
                            tick=lambda n: tick(stage_path, "authoring", n, len(lights)),
                            every=PROGRESS_EVERY)
-    # (the override layer read alone, as a validator reads a file, says what its scene is,
-    # its default prim of the type it composes to, which is what its opinion already is)
-    copy_metadata(stage.GetRootLayer(), layer, stage_path, keys=SCENE_METADATA)
-    top = layer.GetPrimAtPath(f"/{layer.defaultPrim}") if layer.defaultPrim else None
-    composed = stage.GetPrimAtPath(top.path) if top is not None else None
-    if top is not None and not top.typeName and composed:
-        top.typeName = composed.GetTypeName()
+    describe_scene(layer, stage)
     root = root_layer(stage.GetRootLayer(), stage_path, photo_out, outdir, report.problems)
     tick(stage_path, "writing", 0, total)
     try:
