@@ -88,6 +88,7 @@ class _Consumer:
 def _consumer(prim: Any, target_name: str, time: float | None = None) -> _Consumer:
     """How `target_name`'s renderers would emit a processed light (see
     :mod:`usdies.usd.interop`); a light they would not light up is an error."""
+    from ..usd import values as V
     from ..usd.assets import parse_profile, read_asset
     from ..usd.controls import read_light
     from ..usd.interop import TARGETS, luminance
@@ -95,21 +96,29 @@ def _consumer(prim: Any, target_name: str, time: float | None = None) -> _Consum
 
     target = TARGETS[target_name]
     s = read_light(prim, time)
+    code = code_of(time)
+
+    def value(name: str) -> Any:
+        attr = prim.GetAttribute(name)
+        return V.get(attr, code) if attr and attr.HasAuthoredValue() else None
+
+    problems = list(s.problems)
+    asset = V.asset(problems, "inputs:shaping:ies:file", value("inputs:shaping:ies:file"))
+    intensity = V.number(problems, "inputs:intensity", value("inputs:intensity"), 1.0,
+                         minimum=-V.FLOAT_MAX, maximum=V.FLOAT_MAX)
+    normalize = V.flag(problems, "inputs:normalize", value("inputs:normalize"), False)
+    if problems:
+        raise UsdiesError(f"{prim.GetPath()}: {'; '.join(problems)}")
     rule = target.emission.get(s.prim_type)
-    ies = prim.GetAttribute("inputs:shaping:ies:file")
-    asset = ies.Get(code_of(time)) if ies else None
     if rule is None or asset is None or not asset.resolvedPath:
         raise UsdiesError(f"{prim.GetPath()}: a {s.prim_type} light with "
                           f"{'no IES file' if rule is not None else 'no emission rule'} for "
                           f"target {target_name}: it cannot be rendered as that renderer")
-    intensity = prim.GetAttribute("inputs:intensity")
-    value = float(intensity.Get(code_of(time))) if intensity and intensity.HasAuthoredValue() \
-        else 1.0
-    normalize = prim.GetAttribute("inputs:normalize")
-    if not (normalize and normalize.Get()):
+    if not normalize:
         raise UsdiesError(f"{prim.GetPath()}: inputs:normalize is off; render it --as a target "
                           "after usdies process (which turns it on)")
-    scale = rule.factor * value * 2.0 ** s.exposure * luminance(s.emitted_color(), s.color_space)
+    scale = rule.factor * intensity * 2.0 ** s.exposure \
+        * luminance(s.emitted_color(), s.color_space)
     return _Consumer(parse_profile(read_asset(asset.resolvedPath), asset.resolvedPath), target,
                      scale, rule.cosine)
 
