@@ -443,3 +443,29 @@ def test_the_terminal_says_each_distinct_problem_once_and_the_report_keeps_every
                for w in warnings), warnings
     doc = json.loads(report.read_text())
     assert len(doc["stages"][0]["warnings"]) == 400 and len(doc["stages"][0]["errors"]) == 100
+
+
+def test_adopt_never_replaces_a_users_file_either(tmp_path: Path) -> None:
+    """`usdies adopt in/shot.usdc -o in` would write in/shot.usda like process."""
+    folder = tmp_path / "in"
+    folder.mkdir()
+    shutil.copyfile(SPOT, folder / "spot.ies")
+    layer = Sdf.Layer.CreateNew(str(folder / "make.usda"))
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+    lamp = Sdf.PrimSpec(world, "Lamp", Sdf.SpecifierDef, "SphereLight")
+    lamp.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=["ShapingAPI"]))
+    Sdf.AttributeSpec(lamp, "inputs:shaping:ies:file", vt.Asset).default = \
+        Sdf.AssetPath("./spot.ies")
+    layer.Save()
+    binary = folder / "shot.usdc"
+    assert layer.Export(str(binary))
+    mine = folder / "shot.usda"
+    mine.write_text("#usda 1.0\n# mine\n")
+    status, err = _cli("adopt", str(binary), "-o", str(folder))
+    assert status == 1 and f"{mine}: a file usdies did not write" in err
+    assert mine.read_text() == "#usda 1.0\n# mine\n"
+    status, err = _cli("adopt", str(binary), "-o", str(folder), "--overwrite")
+    assert status == 0, err
+    assert "shot.adopted.usda" in mine.read_text()
+    status, err = _cli("adopt", str(binary), "-o", str(folder))   # its own now
+    assert status == 0, err

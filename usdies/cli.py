@@ -319,7 +319,7 @@ def _cmd_adopt(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
 
     status = 0
     for path in args.stages:
-        r = adopt_stage(path, args.output)
+        r = adopt_stage(path, args.output, overwrite=args.overwrite)
         if r.error:
             print(f"error: {r.error}", file=err)
             status = 1
@@ -545,6 +545,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("stages", nargs="+", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR",
                    help="output folder: NAME.usda, NAME.adopted.usda and profiles/")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace files in the way of the outputs that usdies did not write")
     p.set_defaults(run=_cmd_adopt)
     p = sub.add_parser("validate", help="run the usdies and USD validators on stages")
     p.add_argument("stages", nargs="+", metavar="STAGE")

@@ -234,12 +234,14 @@ def _adopts(spec: Any) -> bool:
 
 def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
                  roots: tuple[str, ...], profiles_dir: str, outdir: str,
-                 report: AdoptReport) -> None:
+                 report: AdoptReport, overwrite: bool = False) -> None:
     """Adopt one light (in the variants `selections`, where its override goes) into
-    `layer`, its entry added to `report`."""
+    `layer`, its entry added to `report`; its profile is written into `profiles_dir` (over
+    a file usdies did not write only with `overwrite`)."""
     from pxr import Sdf, Usd, UsdLux
 
     from .controls import color_space_of
+    from .ledger import check_ours, note_written, wrote
 
     attr = _ies_attr(prim)
     if attr is None:
@@ -342,9 +344,11 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     name = hashlib.sha256(f"{profile.sha256}|adopt|{__version__}".encode()).hexdigest()[:24]
     path = os.path.join(profiles_dir, f"{name}.ies")
     try:
-        if not os.path.isfile(path):
+        if not os.path.isfile(path) or not wrote(outdir, path):
+            check_ours(outdir, path, overwrite=overwrite)
             os.makedirs(profiles_dir, exist_ok=True)
             write_ies(turned, path, version="2002")
+            note_written(outdir, path)
     except (OSError, UsdiesError) as exc:
         entry.message = f"cannot write the adopted profile: {exc}"
         return
@@ -362,12 +366,14 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     entry.status, entry.multiplier, entry.message = "adopted", default, "; ".join(notes)
 
 
-def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
+def adopt_stage(stage_path: str, outdir: str, *, overwrite: bool = False) -> AdoptReport:
     """Adopt every UsdLux light with an IES file and no PhotometricLightAPI in `stage_path`
     into `outdir` (``NAME.usda`` sublayering ``[NAME.adopted.usda, the input]``). Never raises
-    for bad input: problems are in the report."""
+    for bad input: problems are in the report. A file in the way of an output that usdies
+    did not write (:mod:`.ledger`) refuses the stage, or with `overwrite` is replaced."""
     from pxr import Sdf, Usd, UsdLux
 
+    from .ledger import NotOurs, check_ours, note_written
     from .process import output_names
 
     schema.ensure_registered()
@@ -390,6 +396,12 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
                         "choose another output folder")
         return report
     try:
+        for path in (root_out, adopted_out):
+            check_ours(outdir, path, overwrite=overwrite)
+    except NotOurs as exc:
+        report.error = f"{stage_path}: {exc}"
+        return report
+    try:
         roots = allowed_roots(stage)
     except UsdiesError as exc:   # e.g. a configuration file that does not read
         report.error = str(exc)
@@ -403,7 +415,8 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
         if prim.HasAPI(UsdLux.LightAPI) and not prim.HasAPI(schema.API_NAME):
             before = len(report.lights)
             try:
-                _adopt_light(prim, selections, layer, roots, profiles_dir, outdir, report)
+                _adopt_light(prim, selections, layer, roots, profiles_dir, outdir, report,
+                             overwrite)
             except Exception as exc:   # a bug: it costs this light, not the stage
                 del report.lights[before:]
                 report.lights.append(AdoptedLight(
@@ -429,8 +442,9 @@ def adopt_stage(stage_path: str, outdir: str) -> AdoptReport:
     root = root_layer(stage.GetRootLayer(), stage_path, adopted_out, outdir)
     try:
         os.makedirs(outdir, exist_ok=True)
-        export_if_changed(layer, adopted_out)
-        export_if_changed(root, root_out)
+        for out_path, out_layer in ((adopted_out, layer), (root_out, root)):
+            export_if_changed(out_layer, out_path)
+            note_written(outdir, out_path)
     except OSError as exc:
         report.error = f"{root_out}: cannot write the output: {exc.strerror or exc}"
         return report
