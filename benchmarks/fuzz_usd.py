@@ -653,6 +653,23 @@ class Reference:
         return self.cache[key]
 
 
+def _check_layers(case: dict[str, Any], outdir: str, out: list[dict[str, Any]],
+                  tag: str) -> None:
+    """Every output layer in `outdir` holds no nan or inf (attributes and metadata)."""
+    for layer in _output_layers(outdir):
+        try:
+            attrs, meta = walk_layer(layer)
+        except Exception as exc:
+            _fail(out, "nonfinite-authored", f"{os.path.basename(layer)} does not open: {exc}")
+            continue
+        for line in attrs:
+            prim = line.split(".", 1)[0].split(" ", 1)[0].split("{", 1)[0]
+            _fail(out, "nonfinite-authored", f"{os.path.basename(layer)}: {line}{tag}",
+                  light=_light_at(case, prim), path=prim)
+        for line in meta:
+            _fail(out, "nonfinite-metadata", f"{os.path.basename(layer)}: {line}{tag}")
+
+
 def _check_process(case: dict[str, Any], stage: str, outdir: str, ref: Reference,
                    folder: str, target: str, out: list[Failure], *,
                    adopted: bool = False, stats: Counter[str] | None = None) -> Any:
@@ -699,19 +716,7 @@ def _check_process(case: dict[str, Any], stage: str, outdir: str, ref: Reference
                                              and math.isfinite(lr.intensity)):
                 _fail(out, "baked-nonfinite", f"{p}: intensity {lr.intensity}{tag}",
                       light=light, path=p)
-    for layer in _output_layers(outdir):
-        try:
-            attrs, meta = walk_layer(layer)
-        except Exception as exc:
-            _fail(out, "nonfinite-authored", f"{os.path.basename(layer)} does not open: {exc}")
-            continue
-        for line in attrs:
-            prim = line.split(".", 1)[0].split(" ", 1)[0]
-            prim = prim.split("{", 1)[0]
-            _fail(out, "nonfinite-authored", f"{os.path.basename(layer)}: {line}{tag}",
-                  light=_light_at(case, prim), path=prim)
-        for line in meta:
-            _fail(out, "nonfinite-metadata", f"{os.path.basename(layer)}: {line}{tag}")
+    _check_layers(case, outdir, out, tag)
     if report.output is not None:
         reference = ref.get(case, folder, target)
         photo = output_names(stage, outdir, "usdc" if stage.endswith("usdc") else "usda")[1]
@@ -829,18 +834,7 @@ def _check_adopt(case: dict[str, Any], stage: str, outdir: str, processed: str,
                 and "does not resolve" not in entry.message:
             _fail(out, "unnamed-error", f"{entry.message} (adopt)", light=light,
                   path=entry.path)
-    for layer in _output_layers(outdir):
-        try:
-            attrs, meta = walk_layer(layer)
-        except Exception as exc:
-            _fail(out, "nonfinite-authored", f"{os.path.basename(layer)} does not open: {exc}")
-            continue
-        for line in attrs:
-            prim = line.split(".", 1)[0].split(" ", 1)[0].split("{", 1)[0]
-            _fail(out, "nonfinite-authored", f"{os.path.basename(layer)}: {line} (adopt)",
-                  light=_light_at(case, prim), path=prim)
-        for line in meta:
-            _fail(out, "nonfinite-metadata", f"{os.path.basename(layer)}: {line} (adopt)")
+    _check_layers(case, outdir, out, " (adopt)")
     if report.output is not None:
         adopted_case = {**case, "bad": [
             {**light, "kind": "adopted"} if light["kind"] == "adopt" and any(
