@@ -306,7 +306,10 @@ def _layer_asset_paths(layer: Any, variables: dict[str, Any], data: bytes | None
     out = []
     for asset in found:
         asset = evaluated(asset, variables) if asset.startswith("`") else asset
-        name = asset.split("[", 1)[0] if asset.endswith("]") else asset
+        # a package's file is a layer when the file inside it is (``lib.usdz[a.usda]``);
+        # ``lib.usdz[spot.ies]`` is a profile, which the allowed roots judge before any
+        # read (the package outside them is never opened)
+        name = asset[asset.rfind("[") + 1:-1] if asset.endswith("]") else asset
         if asset and name.lower().endswith(exts):
             out.append(asset)
     return out
