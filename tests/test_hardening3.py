@@ -377,6 +377,8 @@ def test_a_report_or_package_over_a_users_file_is_refused(tmp_path: Path) -> Non
     status, err = _cli("process", str(src), "-o", str(out), "-q", "--report", str(report))
     assert status == 1 and "--report" in err and "usdies did not write" in err
     assert report.read_text() == '{"my": "notes"}\n'
+    assert not out.exists()   # refused before anything was processed
+    assert process_stage(str(src), str(out)).ok
     status, err = _cli("package", str(out / "shot.usda"), "-o", str(pkg))
     assert status == 1 and f"{pkg}: a file usdies did not write" in err
     assert pkg.read_bytes() == b"PK\x05\x06" + bytes(18)

@@ -171,6 +171,10 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     stages = _stage_list(args, err)
     if stages is None:
         return 2
+    if args.report and not args.overwrite and not _report_is_ours(args.report):
+        print(f"error: --report {args.report}: a file usdies did not write is there; it is "
+              "never replaced: name another report file, or give --overwrite", file=err)
+        return 1   # (before anything is processed)
     reports = process(stages, args.output, jobs=args.jobs,
                       progress=False if args.quiet else None,
                       allow_roots=tuple(args.allow_root or ()), target=args.target,
@@ -206,11 +210,6 @@ def _cmd_process(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                   "written over an input (choose another path)", file=err)
             return 1
 
-        if not args.overwrite and not _report_is_ours(args.report):
-            print(f"error: --report {args.report}: a file usdies did not write is there; it "
-                  "is never replaced: name another report file, or give --overwrite",
-                  file=err)
-            return 1
         doc = {"generator": f"usdies {__version__}", "ok": all(r.ok for r in reports),
                "output": args.output,
                "shard": f"{args.shard[0]}/{args.shard[1]}",
