@@ -71,8 +71,8 @@ def package(stage_path: str, output: str, *, contents: str = "renderer",
     regular file: :func:`~.layers.open_layers`, UsdUtils.ComputeAllDependencies). The layers
     are localised (UsdUtils.LocalizeAsset: every asset path followed and rewritten
     package-relative) into a temporary folder; there, what `contents` (:data:`CONTENTS`)
-    leaves out is removed and the asset paths to it emptied, the root layer of a package
-    without the source profiles is marked with :data:`PACKAGE_KEY`, what the localisation
+    leaves out is removed and the asset paths to it emptied, the root layer is marked with
+    :data:`PACKAGE_KEY` (its contents), what the localisation
     loses is mended, and the folder is zipped as it is (:func:`_zip_folder`) and checked
     against the stage (see the module notes). A file already at `output` is replaced only
     when it is a package usdies wrote (its root layer carries :data:`PACKAGE_KEY`), or with
