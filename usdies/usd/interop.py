@@ -207,6 +207,13 @@ def renderer_intensity(target: Target, light_type: str, *, mode: str, multiplier
 
 
 # -- the profile renderers read ---------------------------------------------------------------
+SEAM = 1e-3
+"""Degrees between a measured angle and the node just outside it where the written file drops
+to zero (or turns at a seam): the smallest step that survives a reader printing angles with 6
+significant digits, as Radiance's ies2rad does (``%g``: 90.00001 became 90, a repeated angle,
+and rtrace refused the file), however large the angle (179.999, 359.999)."""
+
+
 def _unfolded_c(profile: PhotometricProfile) -> np.ndarray:
     """usdies C angles (degrees, 0..360 inclusive) between which the profile's intensity is
     linear in C: the stored planes and their images under the profile's symmetry (a node just
@@ -226,10 +233,9 @@ def _unfolded_c(profile: PhotometricProfile) -> np.ndarray:
         if h[-1] == 360.0 and not np.array_equal(profile.candela[0], profile.candela[-1]):
             # the file's C0 and C360 planes disagree: usdies reads C0 at 0 and the C360 plane
             # just below 360, so the seam needs a node on each side once it is turned
-            nodes = np.concatenate([h, [360.0 - 1e-5]])
+            nodes = np.concatenate([h, [360.0 - SEAM]])
     else:  # a partial range: zero outside it, with sharp edges
-        eps = 1e-4
-        nodes = np.concatenate([h, [h[0] - eps, h[-1] + eps]])
+        nodes = np.concatenate([h, [h[0] - SEAM, h[-1] + SEAM]])
     nodes = np.mod(nodes, 360.0)
     return np.unique(np.round(np.concatenate([nodes, [0.0, 360.0]]), 9))
 
@@ -238,13 +244,29 @@ def _vertical_nodes(v: np.ndarray) -> np.ndarray:
     """Vertical angles 0..180 for the written file: the measured ones, and where they stop
     short of a pole, zero just outside them and at the pole (outside the measured range the
     intensity is zero, never extended; written out so no reader pads it its own way)."""
-    eps = 1e-5   # the smallest step readers keep apart (usdies' own limit is 1e-6 degrees)
     extra = []
     if v[0] > 0.0:
-        extra += [0.0, max(v[0] - eps, 0.0)]
+        extra += [0.0, max(v[0] - SEAM, 0.0)]
     if v[-1] < 180.0:
-        extra += [min(v[-1] + eps, 180.0), 180.0]
+        extra += [min(v[-1] + SEAM, 180.0), 180.0]
     return np.unique(np.concatenate([v, extra]))
+
+
+def _printable(nodes: np.ndarray, hi: float) -> np.ndarray:
+    """Sorted distinct angles (degrees, from 0 to `hi`) moved onto the :data:`SEAM` grid,
+    each at least one SEAM past the one before (a node just past another, such as the
+    resampler's 5e-7 degrees past the horizon, moves on rather than merging, so the drop it
+    makes stays sharp), so that no two print alike with 6 significant digits."""
+    out = np.round(np.asarray(nodes, dtype=np.float64), 3)
+    for i in range(1, out.size):
+        if out[i] < out[i - 1] + SEAM / 2:
+            out[i] = round(out[i - 1] + SEAM, 3)
+    if out.size and out[-1] > hi:   # (pushed past the end: pulled back from it)
+        out[-1] = hi
+        for i in range(out.size - 2, -1, -1):
+            if out[i] > out[i + 1] - SEAM / 2:
+                out[i] = round(out[i + 1] - SEAM, 3)
+    return out
 
 
 _MAX_VALUES = 400_000
@@ -303,17 +325,19 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
     if target.uniform_grid:
         # an even grid over the measured range only: outside it such readers emit nothing
         gamma, file_c = _even_grids(v, file_c)
-    else:
-        gamma = _vertical_nodes(v)
+    else:   # (every angle kept apart as a reader printing 6 digits sees it)
+        gamma, file_c = _printable(_vertical_nodes(v), 180.0), _printable(file_c, 360.0)
     # (the TILT factor at `tilt` applied once, by intensity_at: multiplying it in again
     # squared it, and a file whose factor at 0 degrees is not 1 emitted off)
     table = intensity_at(p, target.usdies_c(file_c)[:, None], gamma[None, :], tilt)
     measured = (gamma >= p.vertical_angles[0]) & (gamma <= p.vertical_angles[-1])
     table[:, ~measured] = 0.0
-    keywords = tuple((k, v) for k, v in profile.keywords
+    # (no "TILT" outside the TILT= line, the source's keywords included: three.js' IESLoader
+    # takes the first line holding the word for it, and crashed on "[TEST] TILT-TEST-002")
+    keywords = tuple((k, v.replace("TILT", "Tilt")) for k, v in profile.keywords
                      if k in ("MANUFAC", "LUMCAT", "LUMINAIRE", "LAMPCAT", "LAMP", "TEST"))
-    keywords += (("_USDIES", f"renderer profile for target {target.name}: type C, TILT and "
-                  "multipliers applied, C planes laid out for the target's azimuth rule"),)
+    keywords += (("_USDIES", f"renderer profile for target {target.name}: type C, tilt factor "
+                  "and multipliers applied, C planes laid out for the target's azimuth rule"),)
     return make_profile(gamma, file_c, table, lamp_count=profile.lamp_count,
                         lumens_per_lamp=profile.lumens_per_lamp,
                         input_watts=profile.input_watts, opening=profile.opening.signed,
