@@ -100,29 +100,27 @@ def _ies_attr(prim: Any) -> Any:
     return None
 
 
-def _get(prim: Any, names: tuple[str, ...], default: Any, time: Any = None) -> Any:
-    """The first of the attributes `names` that is authored, at `time` (None: the default
-    time, where an attribute with time samples only gives its fallback, as USD reads it), as
-    it is (:mod:`.values` checks it); `default` where none is."""
+def _input(prim: Any, names: tuple[str, ...], time: Any = None) -> tuple[str, Any]:
+    """The first of the attributes `names` that is authored and its value at `time` (None:
+    the default time, where an attribute with time samples only gives its fallback, as USD
+    reads it), as it is (:mod:`.values` checks it); the first name and None where none is."""
     for name in names:
         attr = prim.GetAttribute(name)
         if attr and attr.HasAuthoredValue():
             value = V.get(attr, time)
             if value is not None:
-                return value
-    return default
+                return name, value
+    return names[0], None
 
 
 def _number(problems: list[str], prim: Any, names: tuple[str, ...], default: float,
             time: Any = None, **limits: Any) -> float:
     """A number input (the first authored of `names`), read by :func:`.values.number`."""
-    name = next((n for n in names if prim.GetAttribute(n).HasAuthoredValue()), names[0])
-    return V.number(problems, name, _get(prim, names, None, time), default, **limits)
+    return V.number(problems, *_input(prim, names, time), default, **limits)
 
 
 def _flag(problems: list[str], prim: Any, names: tuple[str, ...], time: Any = None) -> bool:
-    name = next((n for n in names if prim.GetAttribute(n).HasAuthoredValue()), names[0])
-    return V.flag(problems, name, _get(prim, names, None, time), False)
+    return V.flag(problems, *_input(prim, names, time), False)
 
 
 _SIZE = {"SphereLight": ("inputs:radius", "radius"), "DiskLight": ("inputs:radius", "radius"),
@@ -281,10 +279,7 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
         normalize = _flag(problems, prim, ("inputs:normalize", "normalize"), time)
         factor = _factor(problems, prim, light_type, normalize, time)
         assert factor is not None
-        names = ("inputs:color", "color")
-        color = V.color(problems, next((n for n in names if prim.GetAttribute(n)
-                                        .HasAuthoredValue()), names[0]),
-                        _get(prim, names, None, time))
+        color = V.color(problems, *_input(prim, ("inputs:color", "color"), time))
         if _flag(problems, prim, ("inputs:enableColorTemperature", "enableColorTemperature"),
                  time):   # what the light emits: the colour times its blackbody's
             b = UsdLux.BlackbodyTemperatureAsRgb(_number(
