@@ -330,3 +330,56 @@ def test_an_inlined_tilt_file_reads_to_the_same_factors_and_diagnostics(
         assert getattr(copy, field).tobytes() == getattr(original, field).tobytes()
     # the factors as the tilt file has them, in the profile's line ends
     assert f"TILT=INCLUDE{eol}7{eol}4{eol}0 30 60 90{eol}1 -0.5 0.8 -0.001{eol}".encode() in new
+
+
+# -- 4. workers sharing one output folder -------------------------------------------------------
+def test_every_output_is_in_the_ledger_before_it_is_written(tmp_path: Path,
+                                                           monkeypatch: pytest.MonkeyPatch
+                                                           ) -> None:
+    """Workers writing into one folder at once (a farm's shards, overlapping batches): a
+    worker that checks a path between another's rename and its ledger entry refused the
+    other's output as 'a file usdies did not write' and failed its stage. So every output is
+    claimed in the ledger before a byte of it is written: at the moment of each write of
+    process and adopt (layers, renderer-facing profiles, textures) its path is already held."""
+    from usdies.usd import adopt as A
+    from usdies.usd import ledger
+    from usdies.usd import process as P
+    from usdies.usd import store as ST
+
+    out = tmp_path / "out"
+    seen: list[tuple[str, bool]] = []
+
+    def held(*paths: str) -> None:
+        for path in paths:
+            seen.append((os.path.basename(path), ledger.wrote(str(out), path)))
+
+    def spy(module: object, name: str, paths: object) -> None:
+        original = getattr(module, name)
+
+        def wrapped(*args: object, **kw: object) -> object:
+            held(*paths(*args))  # type: ignore[operator]
+            return original(*args, **kw)
+        monkeypatch.setattr(module, name, wrapped)
+
+    spy(P, "export_if_changed", lambda _layer, path: [path])
+    spy(A, "export_if_changed", lambda _layer, path: [path])
+    spy(ST, "write_ies", lambda _p, path: [path])
+    spy(A, "write_ies", lambda _p, path: [path])
+    spy(ST, "bake_profile", lambda _p, base: [base + ".png", base + ".exr"])
+    stage = light_stage(tmp_path / "in" / "shot.usda", lights=2)
+    report = P.process_stage(str(stage), str(out))
+    assert report.error is None
+    assert [lt.message for lt in report.lights if lt.status != "baked"] == []
+    plain = tmp_path / "in" / "plain.usda"
+    layer = Sdf.Layer.CreateNew(str(plain))
+    spec = Sdf.PrimSpec(layer, "Spot", Sdf.SpecifierDef, "SphereLight")
+    Sdf.AttributeSpec(spec, "inputs:shaping:ies:file", vt.Asset).default = \
+        Sdf.AssetPath("./profiles/spot.ies")
+    layer.Save()
+    out = tmp_path / "adopted"   # (the spies read the ledger of the folder being written)
+    adopted = A.adopt_stage(str(plain), str(out))
+    assert adopted.error is None
+    names = sorted(name for name, _ in seen)
+    assert any(n.endswith(".png") for n in names) and any(n.endswith(".ies") for n in names)
+    assert "shot.usda" in names and "shot.photometric.usda" in names
+    assert [entry for entry in seen if not entry[1]] == []

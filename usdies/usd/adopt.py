@@ -239,7 +239,7 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     from pxr import Sdf, Usd, UsdLux
 
     from .controls import color_space_of
-    from .ledger import check_ours, note_written, wrote
+    from .ledger import claim, wrote
 
     attr = _ies_attr(prim)
     if attr is None:
@@ -340,10 +340,9 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     path = os.path.join(profiles_dir, f"{name}.ies")
     try:
         if not os.path.isfile(path) or not wrote(outdir, path):
-            check_ours(outdir, path, overwrite=overwrite)
+            claim(outdir, path, overwrite=overwrite)
             os.makedirs(profiles_dir, exist_ok=True)
             write_ies(turned, path, version="2002")
-            note_written(outdir, path)
     except (OSError, UsdiesError) as exc:
         entry.message = f"cannot write the adopted profile: {exc}"
         return
@@ -368,7 +367,7 @@ def adopt_stage(stage_path: str, outdir: str, *, overwrite: bool = False) -> Ado
     did not write (:mod:`.ledger`) refuses the stage, or with `overwrite` is replaced."""
     from pxr import Sdf, Usd, UsdLux
 
-    from .ledger import NotOurs, check_ours, note_written
+    from .ledger import NotOurs, check_ours, claim
     from .process import output_names
 
     schema.ensure_registered()
@@ -437,9 +436,12 @@ def adopt_stage(stage_path: str, outdir: str, *, overwrite: bool = False) -> Ado
     root = root_layer(stage.GetRootLayer(), stage_path, adopted_out, outdir)
     try:
         os.makedirs(outdir, exist_ok=True)
+        claim(outdir, adopted_out, root_out, overwrite=overwrite)
         for out_path, out_layer in ((adopted_out, layer), (root_out, root)):
             export_if_changed(out_layer, out_path)
-            note_written(outdir, out_path)
+    except NotOurs as exc:
+        report.error = f"{stage_path}: {exc}"
+        return report
     except OSError as exc:
         report.error = f"{root_out}: cannot write the output: {exc.strerror or exc}"
         return report

@@ -22,7 +22,7 @@ import os
 from .._atomic import atomic_write_bytes
 from ..errors import UsdiesError
 
-__all__ = ["FOLDER", "NotOurs", "check_ours", "note_written", "wrote"]
+__all__ = ["FOLDER", "NotOurs", "check_ours", "claim", "note_written", "wrote"]
 
 FOLDER = os.path.join(".usdies", "written")
 """The ledger's folder inside an output folder."""
@@ -79,6 +79,18 @@ def check_ours(outdir: str, path: str, *, overwrite: bool = False) -> None:
     raise NotOurs(f"{path}: a file usdies did not write is where an output would go; it is "
                   "never replaced: process into another output folder (-o), or give "
                   "--overwrite to replace it")
+
+
+def claim(outdir: str, *paths: str, overwrite: bool = False) -> None:
+    """Check that every one of `paths` may be written (:func:`check_ours`), then enter them
+    all in the ledger, *before* anything is written: workers writing into one folder at once
+    never see an output of another's that its ledger does not hold yet (the entry would follow
+    the file's rename, and a worker checking in between refused the other's file as not
+    usdies')."""
+    for path in paths:
+        check_ours(outdir, path, overwrite=overwrite)
+    for path in paths:
+        note_written(outdir, path)
 
 
 def note_written(outdir: str, path: str) -> None:

@@ -44,7 +44,7 @@ from .controls import (
 from .instances import InstanceRef, instance_ref, wrapper_name
 from .interop import DEFAULT_TARGET, TARGETS
 from .layers import open_stage
-from .ledger import NotOurs, check_ours, note_written
+from .ledger import NotOurs, check_ours, claim
 from .results import LightResult, Timeline, compute_result
 from .schema import API_NAME, FILE
 from .state import save_record, unchanged_report
@@ -384,11 +384,9 @@ def process_stage(stage_path: str, outdir: str, *, store: TextureStore | None = 
     try:
         written = [(os.path.join(outdir, name), wrapper) for name, wrapper in wrappers.items()]
         written += [(photo_out, layer), (root_out, root)]
-        for path, _layer in written:
-            check_ours(outdir, path, overwrite=overwrite)
+        claim(outdir, *(path for path, _layer in written), overwrite=overwrite)
         for path, out_layer in written:
             export_if_changed(out_layer, path)
-            note_written(outdir, path)
     except NotOurs as exc:
         report.error = f"{stage_path}: {exc}"
         return report

@@ -25,7 +25,7 @@ from ..photometry import luminous_flux, projected_flux
 from ..profile import PhotometricProfile
 from .assets import check_roots, parse_profile, profile_sha256, read_asset
 from .interop import Target, renderer_profile
-from .ledger import check_ours, note_written
+from .ledger import claim
 
 __all__ = ["RendererFile", "TextureStore", "prepare_output"]
 
@@ -120,9 +120,8 @@ class TextureStore:
             rp = renderer_profile(profile, target, tilt)
             if not _complete_ies(path, rp):   # (a file cut short by a full disk is not)
                 os.makedirs(self.textures, exist_ok=True)
-                check_ours(self.outdir, path, overwrite=self.overwrite)
+                claim(self.outdir, path, overwrite=self.overwrite)
                 write_ies(rp, path, version="2002")
-                note_written(self.outdir, path)
             self._renderer[key] = RendererFile(path, luminous_flux(rp).value,
                                                projected_flux(rp))
         return self._renderer[key]
@@ -143,11 +142,9 @@ def _bake_into(store: TextureStore, data: bytes, sha: str, resolved: str, layout
     result = _read_baked(existing[0], profile) if existing else None
     if result is not None:
         return result, profile, False
-    for path in candidates:   # (the bake picks one of them)
-        check_ours(store.outdir, path, overwrite=store.overwrite)
+    claim(store.outdir, *candidates, overwrite=store.overwrite)   # (the bake picks one)
     result = bake_profile(profile, os.path.join(textures, name), layout=layout,
                           tolerance=tolerance)
-    note_written(store.outdir, result.path)
     return result, profile, True
 
 
