@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench stages clean bpy
+.PHONY: demo test lint bench stages clean bpy node
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -29,6 +29,17 @@ $(BPY_STAMP):
 	touch $(BPY_STAMP)
 
 bpy: $(BPY_STAMP)
+
+# three.js' IESLoader under node, a real-time engine's IES reader in the consumer tests: the
+# pinned version of tests/node/package-lock.json, installed into tests/node/node_modules
+NODE_DIR   := tests/node
+NODE_STAMP := $(NODE_DIR)/node_modules/.installed
+
+$(NODE_STAMP): $(NODE_DIR)/package.json $(NODE_DIR)/package-lock.json
+	cd $(NODE_DIR) && npm ci --no-audit --no-fund --silent
+	touch $(NODE_STAMP)
+
+node: $(NODE_STAMP)
 
 STAGES := gallery street office
 
@@ -56,7 +67,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check usdies tests benchmarks stages
 	$(BIN)/mypy usdies
 
-test: lint $(BPY_STAMP)
+test: lint $(BPY_STAMP) $(NODE_STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
@@ -72,4 +83,4 @@ stages: $(STAMP)
 	$(BIN)/python stages/generate_stages.py
 
 clean:
-	rm -rf $(VENV) $(BPY_VENV) demo-output
+	rm -rf $(VENV) $(BPY_VENV) $(NODE_DIR)/node_modules demo-output
