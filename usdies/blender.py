@@ -11,14 +11,21 @@ manifest (:func:`usdies.usd.blender_manifest.blender_manifest`, written by
 ``usdies blender``) lists the processed lights; :func:`apply_photometry` finds each one's
 imported object and gives it what Cycles needs::
 
-    IES Texture (the renderer IES file, Strength 1) -> Emission.Strength -> Light Output
+    IES Texture (the renderer IES file, Strength 177.83) -> Emission.Strength -> Light Output
 
 with the manifest's energy, exposure and colour, a point light for a sphere light (the
 importer makes a spot light of any ShapingAPI cone opinion, a ValueBlock included, which cuts
-everything above the light's horizon) and an area light for a disk or rect light. Cycles then
-emits energy x 2^exposure x cd / 177.83 W/sr (area lights: 4 x ... x cos), so render
-irradiance x 177.83 is lux. The IES file's C0 lands on the light's -Y, which is where the
-renderer file was laid out to put usdies' C0 (the processor mirrors it for Cycles).
+everything above the light's horizon) and an area light for a disk or rect light.
+
+Units: Blender's importer maps UsdLux's units one to one (a plain sphere light of 1,000 cd
+by UsdLux's rules comes in as a point light of 1,000 W/sr, a disk light likewise on its
+axis), while Cycles' IES Texture node divides the file's candela by its own 177.83 lm/W. The
+node's Strength (:data:`IES_STRENGTH`) multiplies that back, so a photometric light emits
+energy x 2^exposure x cd W/sr (area lights: 4 x ... x cos) and one candela is one Blender
+W/sr, as for every light the importer brought in beside it: a scene that mixes photometric
+and plain lights keeps its balance, and render irradiance in W/m2 reads as lux. The IES file's
+C0 lands on the light's -Y, which is where the renderer file was laid out to put usdies' C0
+(the processor mirrors it for Cycles).
 
 Three ways to run it (the manifest comes from ``usdies blender``, which also does all of
 this for you, or from :func:`usdies.usd.blender_manifest.write_manifest`):
@@ -60,8 +67,9 @@ import sys
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-__all__ = ["FORMAT", "PhotometryError", "apply_photometry", "clean_name", "import_stage",
-           "load_manifest", "main", "match_objects", "object_path", "transform_error"]
+__all__ = ["FORMAT", "IES_STRENGTH", "PhotometryError", "apply_photometry", "clean_name",
+           "import_stage", "load_manifest", "main", "match_objects", "object_path",
+           "transform_error"]
 
 FORMAT = "usdies-blender-manifest"
 """The manifest's ``format`` field (usdies.usd.blender_manifest.FORMAT)."""
@@ -71,6 +79,11 @@ POSITION_TOLERANCE = 1e-4
 """Metres per metre of distance from the origin (plus 1e-4 m) an imported light may be off."""
 AXIS_TOLERANCE = 0.01
 """Degrees an imported light's axes may be off."""
+IES_STRENGTH = 177.83
+"""The IES Texture node's Strength: Cycles' own luminous efficacy (lm/W), by which its IES
+reader divides the file's candela. Multiplying it back makes one candela one Blender W/sr,
+the scale Blender's USD importer gives UsdLux's plain lights (1:1), so photometric and plain
+lights of equal candela render equally bright."""
 
 _SUFFIX = re.compile(r"\.\d{3,}$")
 
@@ -240,7 +253,7 @@ def _ies_tree(bpy: Any, light: Any, ies_path: str, mode: str, cache: dict[str, A
     nt.nodes.clear()
     ies = nt.nodes.new("ShaderNodeTexIES")
     ies.location = (-400.0, 0.0)
-    ies.inputs["Strength"].default_value = 1.0
+    ies.inputs["Strength"].default_value = IES_STRENGTH
     if mode == "internal":
         ies.mode = "INTERNAL"
         ies.ies = _ies_text(bpy, ies_path, cache)

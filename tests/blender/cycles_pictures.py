@@ -27,7 +27,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-LUMENS_PER_WATT = 177.83
 
 
 def label(img: np.ndarray, text: str) -> np.ndarray:
@@ -77,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise SystemExit(r.stderr[-3000:])
             cyc = np.load(npz)
             ref = render_stage(str(stage), width=w, height=h, reference=True)
-            rgb = cyc["rgb"] * LUMENS_PER_WATT          # W-based radiance -> usdies' units
+            rgb = cyc["rgb"]          # Blender's W/sr is candela (usdies.blender's IES node)
             lum = rgb @ np.array([0.2126, 0.7152, 0.0722])
             white = float(np.percentile(ref.luminance[ref.hit], 99))
             e = ref.luminance

@@ -33,7 +33,9 @@ noisy; each light is therefore rendered alone (the others hidden from the render
 renders are summed: with one radius-0 point light and 1 sample a Cycles render is exact.
 
 Output (``--out OUT.npz``): ``lux`` (H, W) = pi x the radiance's luminance (Rec.709 weights;
-R = G = B for white lights on the white override) x 177.83, row 0 the top of the image;
+R = G = B for white lights on the white override), row 0 the top of the image (Blender's
+W/sr is candela, as the importer maps UsdLux's units and usdies.blender's IES node Strength
+177.83 keeps it, so pi x radiance is lux);
 ``per_light`` (L, H, W) and ``names`` (the prim paths, in manifest order); ``rgb`` (H, W, 3)
 the summed radiance. A sidecar OUT.json records the import summary, the settings and the
 timings.
@@ -54,7 +56,6 @@ from pathlib import Path
 import numpy as np
 from cycles_settings import exact_render, white_lambert
 
-LUMENS_PER_WATT = 177.83
 Y709 = np.array([0.2126, 0.7152, 0.0722])
 """Luminance weights of Blender's scene-linear space (Rec.709 primaries)."""
 BLENDER_PY = Path(__file__).resolve().parents[2] / "usdies" / "blender.py"
@@ -185,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.save:
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(a.save), check_existing=False)
     rgb = np.sum(per_light, axis=0) if per_light else np.zeros((h, w, 3))
-    to_lux = math.pi * LUMENS_PER_WATT * Y709      # radiance -> irradiance -> lux
+    to_lux = math.pi * Y709      # radiance -> irradiance (W/m2, which is lux: 1 W/sr = 1 cd)
     lux = rgb @ to_lux
     arrays = {"lux": lux, "rgb": rgb, "names": np.array(names),
               "per_light": np.stack([p @ to_lux for p in per_light])

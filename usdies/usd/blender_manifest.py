@@ -16,9 +16,12 @@ stage, applies the photometry and saves a ``.blend`` (``usdies blender STAGE -o 
 Conventions (measured with Blender 5.0.1; see :data:`usdies.usd.interop.TARGETS` and
 ``tests/blender``): the importer makes a sphere light a point light and a disk or rect light
 an area light of energy ``pi x inputs:intensity`` (Blender's exposure and colour carry the
-USD ones; inputs:normalize is on), and with an IES Texture node feeding the emission strength
-Cycles emits ``energy x 2^exposure x cd / 177.83`` W/sr for a point light (area:
-``4 x ... x cos``), so render irradiance x 177.83 is lux.
+USD ones; inputs:normalize is on), which is UsdLux's units one to one (a plain sphere light
+of 1,000 cd by UsdLux's rules is a point light of 1,000 W/sr). With an IES Texture node of
+Strength 177.83 (Cycles' own lm/W, by which it divides the file's candela) feeding the
+emission strength, Cycles emits ``energy x 2^exposure x cd`` W/sr for a point light (area:
+``4 x ... x cos``): one candela is one Blender W/sr for photometric and plain lights alike,
+and render irradiance reads as lux.
 """
 
 from __future__ import annotations
@@ -42,7 +45,8 @@ FORMAT = "usdies-blender-manifest"
 MANIFEST_VERSION = 1
 """The manifest's ``version`` field (bumped when a field changes meaning)."""
 LUMENS_PER_WATT = 177.83
-"""Cycles' constant: a light's W/sr x 177.83 is candela (so irradiance x 177.83 is lux)."""
+"""Cycles' constant: its IES reader divides candela by it. usdies.blender sets the IES node's
+Strength to it, so that one candela of the file is one Blender W/sr (the importer's 1:1)."""
 
 _BLENDER_TYPES = {"SphereLight": ("POINT", None), "DiskLight": ("AREA", "DISK"),
                   "RectLight": ("AREA", "RECTANGLE")}
