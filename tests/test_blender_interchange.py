@@ -6,9 +6,10 @@ renders in Cycles what usdies' reference renders.
 ``usdies.blender.import_stage`` and renders it like for like with
 ``usdies.render.stage.render_stage(..., reference=True)``: white Lambertian surfaces shaded
 flat, no shadows (``light.use_shadow`` off), no bounces, 1 sample at each pixel centre, each
-light alone and the renders summed. Irradiance = pi x radiance; x 177.83 (Cycles' constant)
-is lux. Over the lit pixels (the reference's hits above 1 % of its 99th percentile) the median
-of |cycles / usdies - 1| must be within 2 %.
+light alone and the renders summed. Irradiance = pi x radiance, in lux: Blender's importer maps
+UsdLux's units 1:1 and usdies.blender's IES node (Strength 177.83, undoing Cycles' own lm/W)
+keeps one candela one W/sr. Over the lit pixels (the reference's hits above 1 % of its 99th
+percentile) the median of |cycles / usdies - 1| must be within 2 %.
 
 The bpy venv is `.venv-bpy` (``make bpy``); ``USDIES_BPY_PYTHON`` names another interpreter.
 Under CI a missing bpy fails the tests that need it instead of skipping them.
@@ -30,8 +31,10 @@ import pytest
 from bpy_support import bpy_python
 from pxr import Sdf
 
+import usdies
 from usdies.errors import UsdiesError
 from usdies.usd.blender_manifest import blender_manifest, write_manifest
+from usdies.usd.interop import TARGETS, reader_flux
 from usdies.usd.process import process
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -163,9 +166,16 @@ def test_manifest_lists_every_processed_light(processed: Path) -> None:
         assert e["intensity"] == pytest.approx(prim.GetAttribute("inputs:intensity").Get())
         assert e["energy"] == pytest.approx(math.pi * e["intensity"], rel=1e-12)
         # a point light of energy P with the IES node emits P x the file's candela: the
-        # baked multiplier (profile mode: photometric:multiplier; mask: desired / flux)
+        # baked multiplier in profile mode; in mask mode desired / the flux of the file as
+        # Cycles reads it (Catmull-Rom), within 0.1 % of the baked texture's desired / flux
         multiplier = prim.GetAttribute("photometric:baked:multiplier").Get()
-        assert e["candela_per_file_candela"] == pytest.approx(multiplier, rel=1e-6)
+        if prim.GetAttribute("photometric:mode").Get() == "mask":
+            read = reader_flux(usdies.read_profile(e["ies_file"]), TARGETS["cycles"])[0]
+            desired = prim.GetAttribute("photometric:desiredFlux").Get()
+            assert e["candela_per_file_candela"] == pytest.approx(desired / read, rel=1e-6)
+            assert e["candela_per_file_candela"] == pytest.approx(multiplier, rel=1e-3)
+        else:
+            assert e["candela_per_file_candela"] == pytest.approx(multiplier, rel=1e-6)
         # Blender's frame: a Y-up stage turned +90 degrees about X, (x, y, z) -> (x, -z, y)
         usd = prim.GetAttribute("xformOp:translate").Get()
         assert [row[3] for row in e["matrix_world"][:3]] == pytest.approx(

@@ -9,7 +9,8 @@ Babylon.js 9's IES reader under node):
   says "TILT" crashes it;
 * both real-time readers split on spaces (a tab crashes Babylon, a lone tab three.js);
 * both extrapolate past the last vertical angle (a file that stops at 90 degrees reads
-  negative values to 180): the usdlux file runs to 180 with zeros;
+  negative values to 180): every file runs 0..180 with zeros (Cycles also refuses a file
+  whose first vertical angle is not 0 or 90);
 * Babylon.js reads no TILT=INCLUDE: the file says TILT=NONE, the factor applied.
 
 Every readable corpus profile, for every target, at a tilt of 0 and of 30 degrees."""
@@ -62,7 +63,7 @@ def test_every_renderer_file_reads_in_radiance_three_js_and_babylon(target: str)
                 printed = [float(f"{a:g}") for a in angles]   # as ies2rad prints them
                 if any(b <= a for a, b in itertools.pairwise(printed)):
                     bad.append(f"{path.name}: {name} angles repeat at 6 digits")
-            if target == "usdlux" and (vertical[0], vertical[-1]) != (0.0, 180.0):
+            if (vertical[0], vertical[-1]) != (0.0, 180.0):
                 bad.append(f"{path.name}: vertical angles {vertical[0]:g}..{vertical[-1]:g}")
             checked += 1
     assert not bad, "\n".join(bad[:20]) + f"\n({len(bad)} in all)"

@@ -125,7 +125,9 @@ class Target:
     """True when the renderer's reader assumes evenly spaced angles (Cycles' Catmull-Rom in
     the table index): the file is then resampled onto an even grid."""
     interpolation: str = "bilinear"
-    """How the renderer interpolates between the file's angles."""
+    """How the renderer interpolates between the file's angles: ``"bilinear"``, or
+    ``"catmull-rom"`` (Cycles' reader, :func:`cycles_reading`). The flux a mask-mode light is
+    scaled by is the flux of the file as this reading sees it (:func:`reader_flux`)."""
 
     def usdies_c(self, file_c: np.ndarray) -> np.ndarray:
         """usdies' C angle (degrees) of the direction where the renderer puts file angle C."""
@@ -152,7 +154,7 @@ TARGETS: dict[str, Target] = {
         emission={"SphereLight": Emission(math.pi, False),
                   "DiskLight": Emission(4.0 * math.pi, True),
                   "RectLight": Emission(4.0 * math.pi, True)},
-        uniform_grid=True, interpolation="Catmull-Rom in the table index",
+        uniform_grid=True, interpolation="catmull-rom",
         evidence="Measured with bpy 5.0.1 renders of a diffuse plane (tests/blender): C0 on "
         "the light's -Y and C90 on -X, a mirror of usdies' frame (Cycles' svm/ies.h: "
         "h = atan2(x, y) + pi); a point light of Strength P with an IES Texture node emits "
@@ -160,8 +162,11 @@ TARGETS: dict[str, Target] = {
         "W/sr x 177.83 is candela), an area light 4 P x cd x cos(theta) / 177.83; Blender's "
         "USD importer makes a sphere light a point light and a disk or rect light an area "
         "light of energy pi x inputs:intensity x 2^exposure x color (usd_reader_light.cc). "
-        "Its reader treats uneven angle steps as even (Catmull-Rom in the index), so the "
-        "file is resampled onto an even grid. The importer ignores the IES file itself: "
+        "Its reader (kernel/util/ies.h) interpolates Catmull-Rom in the table index, whose "
+        "slopes treat uneven angle steps as even, so the file is resampled onto an even grid "
+        "(0.5 degree vertical, 1 degree horizontal at the coarsest), and the mask "
+        "multiplier uses the flux of that reading (cycles_reading, checked against real "
+        "Cycles on a narrow beam). The importer ignores the IES file itself: "
         "see usdies.blender. It makes a spot light of a sphere light with a cone (authored "
         "or blocked: a blocked one becomes a 180 degree cone that cuts the upper "
         "hemisphere), so the cone is authored at 180 degrees, which it imports as a 360 "
@@ -273,16 +278,25 @@ _MAX_VALUES = 400_000
 """The largest table an evenly resampled renderer file gets (about 4 MB of text)."""
 
 
-_COARSEST = 1.0
-"""The largest step of an evenly resampled file, degrees: fine enough that a cubic reader
-through the samples follows usdies' bilinear interpolant of a coarse file."""
+COARSEST_VERTICAL = 0.5
+"""The largest vertical step of an evenly resampled file, degrees. A cubic reader through
+samples of usdies' bilinear interpolant strays from it only next to the original's kinks, by
+about 0.45 % of the peak per 0.5 degree of step for a 15 degree beam stored every 10
+degrees (0.9 % at 1 degree, 8 % read from the 10 degree file itself): fine enough that the
+shape Cycles draws is the one the other renderers draw."""
+
+COARSEST_HORIZONTAL = 1.0
+"""The largest horizontal step of an evenly resampled file, degrees (a rotationally
+symmetric profile gets its four quadrant planes only: a cubic through equal values is
+exact)."""
 
 
-def _even(nodes: np.ndarray, lo: float, hi: float, finest: float) -> np.ndarray:
+def _even(nodes: np.ndarray, lo: float, hi: float, finest: float,
+          coarsest: float) -> np.ndarray:
     """Evenly spaced angles from `lo` to `hi` at the largest step that divides the span and is
-    at most the finest step of `nodes` and :data:`_COARSEST` (but at least `finest`)."""
+    at most the finest step of `nodes` and `coarsest` (but at least `finest`)."""
     steps = np.diff(nodes)
-    step = max(min(float(steps.min()) if steps.size else hi - lo, _COARSEST), finest)
+    step = max(min(float(steps.min()) if steps.size else hi - lo, coarsest), finest)
     n = max(math.ceil((hi - lo) / step - 1e-9), 1)
     out: np.ndarray = np.linspace(lo, hi, n + 1)
     return out
@@ -293,8 +307,9 @@ def _even_grids(v: np.ndarray, c_nodes: np.ndarray) -> tuple[np.ndarray, np.ndar
     the profile's own steps, within :data:`_MAX_VALUES` values."""
     finest_v, finest_c = 0.05, 0.25
     while True:
-        gv = _even(v, float(v[0]), float(v[-1]), finest_v) if v.size > 1 else v
-        gc = _even(c_nodes, 0.0, 360.0, finest_c)
+        gv = _even(v, float(v[0]), float(v[-1]), finest_v, COARSEST_VERTICAL) \
+            if v.size > 1 else v
+        gc = _even(c_nodes, 0.0, 360.0, finest_c, COARSEST_HORIZONTAL)
         if gv.size * gc.size <= _MAX_VALUES:
             return gv, gc
         finest_v, finest_c = finest_v * 1.5, finest_c * 1.5
@@ -313,7 +328,12 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
     (every node is a node or a point on a linear piece of the original's), so its flux is the
     profile's. For readers that assume even steps (``uniform_grid``) the file holds usdies'
     interpolant sampled on an even grid over the measured range, at the profile's finest
-    step or 1 degree, whichever is finer (within 400,000 values).
+    step or :data:`COARSEST_VERTICAL` / :data:`COARSEST_HORIZONTAL`, whichever is finer
+    (within 400,000 values), then zero one :data:`SEAM` outside the measured range and at
+    the poles (so every file runs 0..180: real-time readers extrapolate a file that stops
+    short, and Cycles refuses one that starts elsewhere than 0 or 90; a cubic reader's slopes
+    at the edge are those of an even grid continued with zeros, and beyond the seam it reads
+    zero, as usdies does).
     """
     p = as_type_c(profile) if profile.photometric_type is not PhotometricType.C else profile
     c_nodes = _unfolded_c(p)
@@ -323,8 +343,12 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
         file_c = np.concatenate([[0.0], file_c])
     v = np.asarray(p.vertical_angles, dtype=np.float64)
     if target.uniform_grid:
-        # an even grid over the measured range only: outside it such readers emit nothing
+        # an even grid over the measured range, zero beyond it to the poles
         gamma, file_c = _even_grids(v, file_c)
+        gamma = _printable(_vertical_nodes(gamma), 180.0)
+        if p.symmetry is Symmetry.ROTATIONAL:
+            file_c = np.array([0.0, 90.0, 180.0, 270.0, 360.0])
+        file_c = _printable(file_c, 360.0)
     else:   # (every angle kept apart as a reader printing 6 digits sees it)
         gamma, file_c = _printable(_vertical_nodes(v), 180.0), _printable(file_c, 360.0)
     # (the TILT factor at `tilt` applied once, by intensity_at: multiplying it in again
@@ -342,3 +366,140 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
                         lumens_per_lamp=profile.lumens_per_lamp,
                         input_watts=profile.input_watts, opening=profile.opening.signed,
                         keywords=keywords)
+
+
+# -- what the renderers read of the file ------------------------------------------------------
+def _catmull_rom(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray,
+                 x: np.ndarray) -> np.ndarray:
+    """The Catmull-Rom cubic through b (x = 0) and c (x = 1), its slopes (c - a) / 2 and
+    (d - b) / 2 per step: Cycles' ``cubic_interp``."""
+    out: np.ndarray = 0.5 * (((d + 3.0 * (b - c) - a) * x + (2.0 * a - 5.0 * b + 4.0 * c - d))
+                             * x + (c - a)) * x + b
+    return out
+
+
+class _CyclesTable:
+    """A type C file as Cycles' kernel holds it (angles in degrees, ``table[plane, gamma]``),
+    with its four-neighbour stencils: a neighbour past an end is zero, except at a pole the
+    file reaches (the value one step back, mirrored across it, at the same plane) and across
+    a full 0..360 set of planes (wrapped round, the 360 plane being the 0 plane)."""
+
+    def __init__(self, profile: PhotometricProfile) -> None:
+        self.c = np.asarray(profile.horizontal_angles, dtype=np.float64)
+        self.v = np.asarray(profile.vertical_angles, dtype=np.float64)
+        self.t = np.asarray(profile.candela, dtype=np.float64)
+        if self.c[0] != 0.0 or self.c[-1] != 360.0 or self.c.size < 3 or self.v.size < 2:
+            raise ValueError("Cycles' reading is modelled for type C files with planes from 0 "
+                             "to 360, as usdies writes them")
+        self.wrap_low = bool(self.v[0] < 1e-5)
+        self.wrap_high = bool(self.v[-1] > 180.0 - 1e-5)
+
+    def _rows(self, h: np.ndarray) -> np.ndarray:
+        """Plane `h`'s values (rows of the table), its index wrapped round the full circle."""
+        nh = self.c.size
+        return self.t[np.where(h < 0, nh - 2, np.where(h >= nh, h - nh + 1, h))]
+
+    def vertical(self, rows: np.ndarray, vi: np.ndarray, vf: np.ndarray) -> np.ndarray:
+        """Each row of `rows` read at cell `vi` (broadcast), fraction `vf` along it."""
+        nv = self.v.size
+        take = np.take_along_axis
+        b = take(rows, vi, axis=-1)
+        c = take(rows, vi + 1, axis=-1)
+        low = take(rows, np.full_like(vi, 1), axis=-1) if self.wrap_low else 0.0 * b
+        a = np.where(vi > 0, take(rows, np.maximum(vi - 1, 0), axis=-1), low)
+        high = take(rows, np.full_like(vi, nv - 2), axis=-1) if self.wrap_high else 0.0 * b
+        d = np.where(vi + 2 < nv, take(rows, np.minimum(vi + 2, nv - 1), axis=-1), high)
+        return _catmull_rom(a, b, c, d, vf)
+
+
+def _cell(angles: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cell of each query (the first i with angles[i + 1] >= q) and the fraction along
+    it, as Cycles' kernel finds them."""
+    i = np.clip(np.searchsorted(angles, q, side="left") - 1, 0, angles.size - 2)
+    return i, (q - angles[i]) / (angles[i + 1] - angles[i])
+
+
+def cycles_reading(profile: PhotometricProfile, file_c: np.ndarray,
+                   gamma: np.ndarray) -> np.ndarray:
+    """The candela Cycles reads from a type C file `profile` (as usdies writes it: planes
+    0..360) at the file's own angles `file_c` and `gamma` (degrees, broadcast together).
+
+    Cycles' kernel (``kernel/util/ies.h``): zero outside the file's angles (at or past its
+    last vertical angle included); else Catmull-Rom along gamma in each of the four planes
+    round the query, then Catmull-Rom across them, the fractions those of the actual angles
+    but the slopes those of an even grid; a neighbour past an end is zero except at a pole
+    the file reaches (mirrored) and round the full circle of planes; negative results are
+    clamped to zero. (Cycles scales the file's candela by 4 pi / 177.83 and the IES node's
+    Strength; that is not part of the reading.)
+    """
+    tab = _CyclesTable(profile)
+    h, v = np.broadcast_arrays(np.asarray(file_c, dtype=np.float64),
+                               np.asarray(gamma, dtype=np.float64))
+    shape = h.shape
+    h, v = h.ravel(), v.ravel()
+    inside = (v >= tab.v[0]) & (v < tab.v[-1]) & (h >= tab.c[0]) & (h < tab.c[-1])
+    hi, hf = _cell(tab.c, h)
+    vi, vf = _cell(tab.v, v)
+    planes = [tab.vertical(tab._rows(hi + k), vi[:, None], vf[:, None])[:, 0]
+              for k in (-1, 0, 1, 2)]
+    out = np.maximum(_catmull_rom(planes[0], planes[1], planes[2], planes[3], hf), 0.0)
+    result: np.ndarray = np.where(inside, out, 0.0).reshape(shape)
+    return result
+
+
+_GAUSS_X, _GAUSS_W = np.polynomial.legendre.leggauss(4)
+
+
+def _cycles_fluxes(profile: PhotometricProfile) -> tuple[float, float]:
+    """Luminous flux and projected (cos-weighted, front hemisphere) flux, lm, of the file as
+    Cycles reads it (:func:`cycles_reading`): 4 x 4 Gauss-Legendre points in every cell of
+    the file's grid (Cycles' reading is a cubic in each angle there until it is clamped; the
+    front hemisphere's cells are cut at 90 degrees)."""
+    tab = _CyclesTable(profile)
+    x = 0.5 * (_GAUSS_X + 1.0)
+    w = 0.5 * _GAUSS_W
+    nh, nv = tab.c.size, tab.v.size
+    # vertical: every plane read at 4 points of every cell
+    vi = np.repeat(np.arange(nv - 1), x.size)
+    vf = np.tile(x, nv - 1)
+    lo, hi_v = tab.v[:-1], tab.v[1:]
+    g = np.radians(np.repeat(lo, x.size) + vf * np.repeat(hi_v - lo, x.size))
+    dg = np.radians(np.repeat(hi_v - lo, x.size)) * np.tile(w, nv - 1)
+    # the front hemisphere's cells, cut at 90 degrees: their own points
+    front_hi = np.minimum(hi_v, 90.0)
+    keep = front_hi > lo
+    f_span = np.where(keep, front_hi - lo, 0.0)
+    f_v = np.repeat(lo, x.size) + np.tile(x, nv - 1) * np.repeat(f_span, x.size)
+    f_vf = (f_v - np.repeat(lo, x.size)) / np.repeat(hi_v - lo, x.size)
+    f_g = np.radians(f_v)
+    f_dg = np.radians(np.repeat(f_span, x.size)) * np.tile(w, nv - 1)
+    rows = tab.t
+    along = tab.vertical(rows, np.broadcast_to(vi, (nh, vi.size)),
+                         np.broadcast_to(vf, (nh, vf.size)))
+    front = tab.vertical(rows, np.broadcast_to(vi, (nh, vi.size)),
+                         np.broadcast_to(f_vf, (nh, f_vf.size)))
+    flux = projected = 0.0
+    idx = np.arange(nh)
+    for hf, hw in zip(x, w, strict=True):
+        for i in range(nh - 1):   # (a few hundred planes at most: one vector op each)
+            k = idx[[i - 1 if i > 0 else nh - 2, i, i + 1, i + 2 if i + 2 < nh else 1]]
+            dc = np.radians(tab.c[i + 1] - tab.c[i]) * hw
+            val = np.maximum(_catmull_rom(along[k[0]], along[k[1]], along[k[2]],
+                                          along[k[3]], hf), 0.0)
+            flux += dc * float(val @ (np.sin(g) * dg))
+            val = np.maximum(_catmull_rom(front[k[0]], front[k[1]], front[k[2]],
+                                          front[k[3]], hf), 0.0)
+            projected += dc * float(val @ (np.sin(f_g) * np.cos(f_g) * f_dg))
+    return flux, projected
+
+
+def reader_flux(profile: PhotometricProfile, target: Target) -> tuple[float, float]:
+    """The luminous flux and the projected flux (cos-weighted, front hemisphere), lm, of a
+    renderer profile (:func:`renderer_profile`) as `target`'s renderers read it: exact for
+    the bilinear interpolant, else (Cycles) of :func:`cycles_reading`. A mask-mode light is
+    scaled by these, so that it emits the flux asked for as its renderer reads the file."""
+    if target.interpolation == "catmull-rom":
+        return _cycles_fluxes(profile)
+    from ..photometry import luminous_flux, projected_flux
+
+    return luminous_flux(profile).value, projected_flux(profile)

@@ -21,10 +21,9 @@ from .._version import __version__
 from ..bake import BakeResult, bake_profile
 from ..errors import UsdiesError
 from ..formats import write_ies
-from ..photometry import luminous_flux, projected_flux
 from ..profile import PhotometricProfile
 from .assets import check_roots, parse_profile, profile_sha256, read_asset
-from .interop import Target, renderer_profile
+from .interop import Target, reader_flux, renderer_profile
 from .ledger import claim
 
 __all__ = ["RendererFile", "TextureStore", "prepare_output"]
@@ -42,9 +41,10 @@ class RendererFile:
     path: str
     """The LM-63-2002 file."""
     flux: float
-    """Its luminous flux, lumens (lm)."""
+    """Its luminous flux as the target's renderers read it (:func:`usdies.usd.interop.
+    reader_flux`), lumens (lm)."""
     projected: float
-    """Its cos-weighted flux over the front hemisphere, lumens (lm)."""
+    """Its cos-weighted flux over the front hemisphere as they read it, lumens (lm)."""
 
 
 class TextureStore:
@@ -122,8 +122,7 @@ class TextureStore:
                 os.makedirs(self.textures, exist_ok=True)
                 claim(self.outdir, path, overwrite=self.overwrite)
                 write_ies(rp, path, version="2002")
-            self._renderer[key] = RendererFile(path, luminous_flux(rp).value,
-                                               projected_flux(rp))
+            self._renderer[key] = RendererFile(path, *reader_flux(rp, target))
         return self._renderer[key]
 
 
