@@ -21,6 +21,7 @@ import itertools
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from corpus import readable_profiles, require_corpus
 
@@ -68,3 +69,41 @@ def test_every_renderer_file_reads_in_radiance_three_js_and_babylon(target: str)
             checked += 1
     assert not bad, "\n".join(bad[:20]) + f"\n({len(bad)} in all)"
     assert checked >= 140
+
+
+def test_one_renderer_file_per_distinct_profile_tilt_and_target(tmp_path: Path) -> None:
+    """A profile without TILT data gives one renderer-facing file whatever the lights'
+    photometric:tilt (the factor is 1 at every tilt); a profile with TILT data one per tilt."""
+    from pxr import Sdf, Usd
+
+    from usdies.profile import Tilt, make_profile
+    from usdies.usd import schema as S
+    from usdies.usd.process import process_stage
+
+    root = Path(__file__).resolve().parent.parent
+    spot = root / "stages" / "profiles" / "gallery_spot_15.ies"
+    (tmp_path / "spot.ies").write_bytes(spot.read_bytes())
+    base = make_profile([0.0, 45.0, 90.0], [0.0], [[500.0, 300.0, 0.0]], lumens_per_lamp=-1)
+    tilted = make_profile(base.vertical_angles, base.horizontal_angles, base.candela,
+                          lumens_per_lamp=-1,
+                          tilt=Tilt("include", 1, np.array([0.0, 45.0, 90.0]),
+                                    np.array([1.0, 0.8, 0.5])))
+    write_ies(tilted, tmp_path / "tilted.ies")
+    layer = Sdf.Layer.CreateNew(str(tmp_path / "s.usda"))
+    world = Sdf.PrimSpec(layer, "World", Sdf.SpecifierDef, "Xform")
+    vt = Sdf.ValueTypeNames
+    for name, rel, tilt in (("A", "spot", 0.0), ("B", "spot", 30.0), ("C", "spot", 60.0),
+                            ("D", "tilted", 0.0), ("E", "tilted", 30.0)):
+        spec = Sdf.PrimSpec(world, name, Sdf.SpecifierDef, "SphereLight")
+        spec.SetInfo("apiSchemas", Sdf.TokenListOp.Create(prependedItems=[S.API_NAME]))
+        Sdf.AttributeSpec(spec, S.FILE, vt.Asset).default = Sdf.AssetPath(f"./{rel}.ies")
+        Sdf.AttributeSpec(spec, S.TILT, vt.Float).default = tilt
+    layer.Save()
+    report = process_stage(str(tmp_path / "s.usda"), str(tmp_path / "out"))
+    assert report.ok, report.to_json()["errors"]
+    stage = Usd.Stage.Open(str(tmp_path / "out" / "s.usda"))
+    files = {n: stage.GetPrimAtPath(f"/World/{n}").GetAttribute("inputs:shaping:ies:file")
+             .Get().resolvedPath for n in "ABCDE"}
+    assert files["A"] == files["B"] == files["C"]
+    assert files["D"] != files["E"]
+    assert len(list((tmp_path / "out" / "textures").glob("*.ies"))) == 3

@@ -319,7 +319,8 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
                      tilt: float = 0.0) -> PhotometricProfile:
     """The profile written for `target`'s renderers to read: type C (types A and B resampled
     by :func:`usdies.photometry.as_type_c`), the TILT factor at `tilt` degrees and every
-    multiplier folded into the candela, no TILT data, and the full 0-360 set of C planes,
+    multiplier folded into the candela, no TILT data, a point luminous opening (the light's
+    shape is the prim's), and the full 0-360 set of C planes,
     turned or mirrored by the target's azimuth rule so that the renderer puts each of usdies'
     directions where usdies' frame says.
 
@@ -356,6 +357,9 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
     table = intensity_at(p, target.usdies_c(file_c)[:, None], gamma[None, :], tilt)
     measured = (gamma >= p.vertical_angles[0]) & (gamma <= p.vertical_angles[-1])
     table[:, ~measured] = 0.0
+    # (a point opening: a UsdLux light's shape is its prim's, and Radiance's ies2rad builds
+    # geometry from a file's opening that loses light: flat ones at the horizon, a vertical
+    # cylinder's side behind its caps, up to 56 %; 1991/1995 sign patterns it refuses)
     # (no "TILT" outside the TILT= line, the source's keywords included: three.js' IESLoader
     # takes the first line holding the word for it, and crashed on "[TEST] TILT-TEST-002")
     keywords = tuple((k, v.replace("TILT", "Tilt")) for k, v in profile.keywords
@@ -364,7 +368,7 @@ def renderer_profile(profile: PhotometricProfile, target: Target,
                   "and multipliers applied, C planes laid out for the target's azimuth rule"),)
     return make_profile(gamma, file_c, table, lamp_count=profile.lamp_count,
                         lumens_per_lamp=profile.lumens_per_lamp,
-                        input_watts=profile.input_watts, opening=profile.opening.signed,
+                        input_watts=profile.input_watts, opening=(0.0, 0.0, 0.0),
                         keywords=keywords)
 
 

@@ -112,6 +112,8 @@ class TextureStore:
         """The renderer-facing profile of a parsed profile at a tilt for a target, written
         once into the store (``<hash>.ies``, named by the profile's key, the tilt, the target
         and the usdies version; a file already there is complete: writes are atomic)."""
+        if profile.tilt is None:   # (no TILT data: every tilt gives the same file)
+            tilt = 0.0
         key = (sha, tilt, target.name)
         if key not in self._renderer:
             name = hashlib.sha256(f"{sha}|{tilt!r}|{target.name}|{__version__}".encode()) \
