@@ -23,7 +23,7 @@ a typeless prim, a typeless prim with LightAPI, an Xform) whose attributes are a
 Some bad lights carry PhotometricLightAPI (``usdies process``), some only photometric:file,
 some only ``inputs:shaping:ies:file`` (``usdies adopt``, whose output is then processed too);
 one stage in :data:`MANIFEST_EVERY` is also processed for the cycles target and given to
-:func:`usdies.usd.blender_manifest.blender_manifest`. :func:`check_case` builds the stage
+:func:`usdies.adapters.blender.blender_manifest`. :func:`check_case` builds the stage
 and holds the results to the invariants (:data:`INVARIANTS`); a failing case is reduced
 to its smallest failing form (:func:`minimise`) for its report.
 
@@ -85,7 +85,7 @@ ATTRIBUTES: dict[str, str] = {
     "width": "Float", "normalize": "Bool",
 }
 """Every attribute usdies reads from a light (usdies/usd/controls.py, schema.py, adopt.py,
-blender_manifest.py), with the type its schema declares."""
+adapters/blender/manifest.py), with the type its schema declares."""
 
 UNIFORM = {"photometric:mode", "photometric:bake:layout", "xformOpOrder", "colorSpace:name"}
 """Attributes the schemas declare uniform."""
@@ -776,7 +776,7 @@ def check_case(case: dict[str, Any], folder: str, ref: Reference, *, name: str =
             stats["manifests"] += 1
             report = _check_process(case, stage, dirs[3], ref, folder, "cycles", out)
             if report is not None and report.output is not None:
-                from usdies.usd.blender_manifest import blender_manifest
+                from usdies.adapters.blender import blender_manifest
 
                 try:
                     m = blender_manifest(report.output)

@@ -5,7 +5,7 @@ beside them render equally bright in Cycles when they are equally bright by UsdL
 Blender's USD importer maps UsdLux's units one to one (a sphere light of inputs:intensity I
 becomes a point light of pi x I W, which Cycles emits as I / 4 W/sr: UsdLux's candela with
 inputs:normalize on; off, the importer multiplies by the surface area as UsdLux does), while
-Cycles' IES Texture node divides a file's candela by its own 177.83 lm/W. usdies.blender sets
+Cycles' IES Texture node divides a file's candela by its own 177.83 lm/W. usdies_blender sets
 the node's Strength to 177.83, so one candela of the file is one Blender W/sr for every light,
 and render irradiance in W/m2 is lux.
 

@@ -1,13 +1,13 @@
 """Blender interchange: a stage processed for Cycles, brought into Blender through
-``usdies.blender`` (Blender's own USD importer, then an IES Texture node tree on every light),
+``usdies_blender`` (Blender's own USD importer, then an IES Texture node tree on every light),
 renders in Cycles what usdies' reference renders.
 
 ``tests/blender/render_stage.py`` (run in the bpy venv as a subprocess) imports the stage with
-``usdies.blender.import_stage`` and renders it like for like with
+``usdies_blender.import_stage`` and renders it like for like with
 ``usdies.render.stage.render_stage(..., reference=True)``: white Lambertian surfaces shaded
 flat, no shadows (``light.use_shadow`` off), no bounces, 1 sample at each pixel centre, each
 light alone and the renders summed. Irradiance = pi x radiance, in lux: Blender's importer maps
-UsdLux's units 1:1 and usdies.blender's IES node (Strength 177.83, undoing Cycles' own lm/W)
+UsdLux's units 1:1 and usdies_blender's IES node (Strength 177.83, undoing Cycles' own lm/W)
 keeps one candela one W/sr. Over the lit pixels (the reference's hits above 1 % of its 99th
 percentile) the median of |cycles / usdies - 1| must be within 2 %.
 
@@ -32,8 +32,8 @@ from bpy_support import bpy_python
 from pxr import Sdf
 
 import usdies
+from usdies.adapters.blender import blender_manifest, write_manifest
 from usdies.errors import UsdiesError
-from usdies.usd.blender_manifest import blender_manifest, write_manifest
 from usdies.usd.interop import TARGETS, reader_flux
 from usdies.usd.process import process
 
@@ -224,10 +224,10 @@ def test_manifest_of_an_animated_stage_is_read_at_a_time(tmp_path: Path) -> None
 
 
 def test_objects_are_matched_by_name_path_then_transform() -> None:
-    """usdies.blender's matching on stand-in objects: Blender's .001 suffixes, a re-parented
+    """usdies_blender's matching on stand-in objects: Blender's .001 suffixes, a re-parented
     root, an Xform merged into its light, a renamed light found by its transform, and an
     ambiguous or missing one reported."""
-    from usdies import blender as ub
+    from usdies.adapters.blender import usdies_blender as ub
 
     def light(name: str, parent: Any = None, kind: str = "POINT", at: float = 0.0,
               data_name: str | None = None) -> Any:
@@ -287,7 +287,7 @@ def test_cycles_matches_usdies_reference(cycles, reference, name: str) -> None: 
 @pytest.mark.parametrize("name", STAGES)
 def test_the_importer_made_what_the_manifest_says(cycles, processed, name: str) -> None:  # type: ignore[no-untyped-def]
     """Blender's importer: lights named after their prims (matched by name path), where the
-    stage puts them (Y-up turned to Z-up), energy pi x inputs:intensity; usdies.blender then
+    stage puts them (Y-up turned to Z-up), energy pi x inputs:intensity; usdies_blender then
     makes each a point light with the IES node. Found in the driver's import summary."""
     manifest = json.loads((processed / f"{name}.usdies.json").read_text())
     summary = cycles[name][1]["summary"]
@@ -306,7 +306,7 @@ def test_the_importer_made_what_the_manifest_says(cycles, processed, name: str) 
 
 @pytest.mark.parametrize("name", STAGES)
 def test_the_importer_alone_is_isotropic(processed, reference, name: str) -> None:  # type: ignore[no-untyped-def]
-    """Without usdies.blender the lights come in without their IES files: far off."""
+    """Without usdies_blender the lights come in without their IES files: far off."""
     data, _meta, _s = _render(processed, name, "--plain")
     a = _agreement(data["lux"], reference[name])
     print(json.dumps({"stage": name, "plain_importer": a}))

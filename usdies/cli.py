@@ -454,7 +454,7 @@ def _cmd_render_stage(args: argparse.Namespace, out: TextIO, err: TextIO) -> int
 
 
 def _cmd_blender(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
-    from .usd.blender_manifest import build_blend
+    from .adapters.blender import build_blend
 
     try:
         summary = build_blend(args.stage, args.output, python=args.bpy, render=args.render,

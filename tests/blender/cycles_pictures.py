@@ -1,5 +1,5 @@
 """The README's Cycles pictures: usdies' reference render beside Blender Cycles' render of the
-same processed stage, brought into Blender with ``usdies.blender``, and their difference.
+same processed stage, brought into Blender with ``usdies_blender``, and their difference.
 
 Run it with the project's venv (it drives the bpy venv as a subprocess)::
 
@@ -52,8 +52,8 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(sys.argv[1:] if argv is None else argv)
     w, h = (int(x) for x in a.size.split("x"))
 
+    from usdies.adapters.blender import write_manifest
     from usdies.render.stage import false_colour, render_stage, tone_map, write_rgb
-    from usdies.usd.blender_manifest import write_manifest
     from usdies.usd.process import process
 
     with tempfile.TemporaryDirectory(prefix="cycles_pictures_") as tmp:
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise SystemExit(r.stderr[-3000:])
             cyc = np.load(npz)
             ref = render_stage(str(stage), width=w, height=h, reference=True)
-            rgb = cyc["rgb"]          # Blender's W/sr is candela (usdies.blender's IES node)
+            rgb = cyc["rgb"]          # Blender's W/sr is candela (usdies_blender's IES node)
             lum = rgb @ np.array([0.2126, 0.7152, 0.0722])
             white = float(np.percentile(ref.luminance[ref.hit], 99))
             e = ref.luminance

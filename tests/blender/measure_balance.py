@@ -5,7 +5,7 @@ Run it with the bpy venv (bpy 5.0.1 needs Python 3.11)::
     .venv-bpy/bin/python tests/blender/measure_balance.py OUT.blend --out OUT.json
 
 The scene is opened as the user gets it (Blender's USD importer made every light; usdies'
-photometric lights got their IES Texture node from usdies.blender). A white Lambertian ground
+photometric lights got their IES Texture node from usdies_blender). A white Lambertian ground
 (a view-layer material override, the lights' shadows off, direct light only, see
 cycles_settings.py) is put at z = 0 and seen from straight above by an orthographic camera
 whose pixel centres fall on a 0.1 m grid. Each light is rendered alone; the output lists, per

@@ -5,9 +5,10 @@ Run it with the bpy venv, not the project's (bpy 5.0.1 needs Python 3.11 and num
     .venv-bpy/bin/python tests/blender/render_stage.py OUT/gallery.usda \
         --manifest OUT/gallery.usdies.json --size 160x90 --out /tmp/gallery.npz
 
-It imports only bpy, numpy, the standard library and usdies/blender.py (loaded by its path:
-Blender's Python has no usdies). The stage comes in through usdies' own path,
-``usdies.blender.import_stage`` (Blender's USD importer, then the IES Texture node tree on
+It imports only bpy, numpy, the standard library and
+usdies/adapters/blender/usdies_blender.py (loaded by its path: Blender's Python has no usdies).
+The stage comes in through usdies' own path,
+``usdies_blender.import_stage`` (Blender's USD importer, then the IES Texture node tree on
 every light), so what is measured is what a user gets. Then the scene is made like for like
 with ``usdies.render.stage.render_stage(..., reference=True)``, which lights Lambertian
 surfaces with every light, without shadows or interreflection:
@@ -34,7 +35,7 @@ renders are summed: with one radius-0 point light and 1 sample a Cycles render i
 
 Output (``--out OUT.npz``): ``lux`` (H, W) = pi x the radiance's luminance (Rec.709 weights;
 R = G = B for white lights on the white override), row 0 the top of the image (Blender's
-W/sr is candela, as the importer maps UsdLux's units and usdies.blender's IES node Strength
+W/sr is candela, as the importer maps UsdLux's units and usdies_blender's IES node Strength
 177.83 keeps it, so pi x radiance is lux);
 ``per_light`` (L, H, W) and ``names`` (the prim paths, in manifest order); ``rgb`` (H, W, 3)
 the summed radiance. A sidecar OUT.json records the import summary, the settings and the
@@ -58,7 +59,8 @@ from cycles_settings import exact_render, white_lambert
 
 Y709 = np.array([0.2126, 0.7152, 0.0722])
 """Luminance weights of Blender's scene-linear space (Rec.709 primaries)."""
-BLENDER_PY = Path(__file__).resolve().parents[2] / "usdies" / "blender.py"
+BLENDER_PY = (Path(__file__).resolve().parents[2] / "usdies" / "adapters" / "blender"
+              / "usdies_blender.py")
 
 
 def load_usdies_blender():  # the module object
@@ -80,7 +82,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
                    help="Cycles samples (1 is exact for radius-0 point lights; area lights "
                         "are sampled over their surface and want more)")
     p.add_argument("--plain", action="store_true",
-                   help="Blender's USD importer alone, without usdies.blender (the lights "
+                   help="Blender's USD importer alone, without usdies_blender (the lights "
                         "as it makes them: isotropic; shadows still off)")
     p.add_argument("--together", action="store_true",
                    help="also render all lights at once (1 sample) for comparison")

@@ -167,7 +167,8 @@ TARGETS: dict[str, Target] = {
         "(0.5 degree vertical, 1 degree horizontal at the coarsest), and the mask "
         "multiplier uses the flux of that reading (cycles_reading, checked against real "
         "Cycles on a narrow beam). The importer ignores the IES file itself: "
-        "see usdies.blender. It makes a spot light of a sphere light with a cone (authored "
+        "see usdies.adapters.blender. It makes a spot light of a sphere light with a cone "
+        "(authored "
         "or blocked: a blocked one becomes a 180 degree cone that cuts the upper "
         "hemisphere), so the cone is authored at 180 degrees, which it imports as a 360 "
         "degree spot, rendered as a point light (measured)."),

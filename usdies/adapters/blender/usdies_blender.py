@@ -7,7 +7,7 @@ need it: no numpy, no pxr, no other usdies module. Copy the file anywhere Blende
 Blender's USD importer brings a stage processed with ``usdies process --target cycles`` in
 with the right light types, energies (pi x inputs:intensity), colours, exposures and
 transforms, but it ignores ``inputs:shaping:ies:file``: every light comes in isotropic. The
-manifest (:func:`usdies.usd.blender_manifest.blender_manifest`, written by
+manifest (:func:`usdies.adapters.blender.manifest.blender_manifest`, written by
 ``usdies blender``) lists the processed lights; :func:`apply_photometry` finds each one's
 imported object and gives it what Cycles needs::
 
@@ -28,17 +28,17 @@ C0 lands on the light's -Y, which is where the renderer file was laid out to put
 (the processor mirrors it for Cycles).
 
 Three ways to run it (the manifest comes from ``usdies blender``, which also does all of
-this for you, or from :func:`usdies.usd.blender_manifest.write_manifest`):
+this for you, or from :func:`usdies.adapters.blender.manifest.write_manifest`):
 
 * from a shell, Blender itself::
 
-      blender --background --python usdies/blender.py -- /out/gallery.usda \
+      blender --background --python usdies/adapters/blender/usdies_blender.py -- /out/gallery.usda \
           --manifest /out/gallery.usdies.json --save /out/gallery.blend
 
 * inside Blender: open this file in the Text Editor (Text > Open), then in the Python
   Console::
 
-      ub = bpy.data.texts["blender.py"].as_module()
+      ub = bpy.data.texts["usdies_blender.py"].as_module()
       ub.import_stage("/out/gallery.usda", "/out/gallery.usdies.json")
 
   (``ub.apply_photometry(manifest)`` alone, after an import made with File > Import >
@@ -72,7 +72,7 @@ __all__ = ["FORMAT", "IES_STRENGTH", "PhotometryError", "apply_photometry", "cle
            "transform_error"]
 
 FORMAT = "usdies-blender-manifest"
-"""The manifest's ``format`` field (usdies.usd.blender_manifest.FORMAT)."""
+"""The manifest's ``format`` field (usdies.adapters.blender.manifest.FORMAT)."""
 VERSIONS = (1,)
 """Manifest versions this module reads."""
 POSITION_TOLERANCE = 1e-4
@@ -493,7 +493,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 if __name__ == "__main__":
     # a shell run (blender --python this -- ..., or python this.py ...) runs the command
     # line; Run Script in Blender's Text Editor only defines the functions
-    if "--" in sys.argv or os.path.basename(sys.argv[0] if sys.argv else "") == "blender.py":
+    if "--" in sys.argv or os.path.basename(sys.argv[0] if sys.argv else "") == "usdies_blender.py":
         raise SystemExit(main())
-    print("usdies.blender: import_stage(stage, manifest) and apply_photometry(manifest) are "
+    print("usdies_blender: import_stage(stage, manifest) and apply_photometry(manifest) are "
           "defined; see bpy.data.texts['blender.py'].as_module()")

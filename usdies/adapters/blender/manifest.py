@@ -1,4 +1,4 @@
-"""The USD side of the Blender interchange: what :mod:`usdies.blender` needs, read with pxr.
+"""The USD side of the Blender interchange: what :mod:`.usdies_blender` needs, read with pxr.
 
 Blender's USD importer turns a stage processed with ``usdies process --target cycles`` into
 Blender lights of the right type, energy, colour, exposure and transform, but it ignores
@@ -6,7 +6,7 @@ Blender lights of the right type, energy, colour, exposure and transform, but it
 every processed photometric light of such a stage as plain JSON (prim path and name, light
 type, the absolute path of the renderer-facing IES file, inputs:intensity, exposure, colour,
 radius or size, the Blender energy they imply and where the light sits in Blender's frame);
-:mod:`usdies.blender`, running inside Blender, reads that manifest after
+:mod:`usdies.adapters.blender.usdies_blender`, running inside Blender, reads that manifest after
 ``bpy.ops.wm.usd_import`` and gives each imported light its IES Texture node.
 
 :func:`build_blend` does both steps from the project's Python: it writes the manifest and runs
@@ -34,8 +34,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from .._version import __version__
-from ..errors import UsdiesError
+from ..._version import __version__
+from ...errors import UsdiesError
 
 __all__ = ["FORMAT", "LUMENS_PER_WATT", "MANIFEST_VERSION", "blender_manifest", "bpy_python",
            "build_blend", "to_blender_matrix", "write_manifest"]
@@ -45,13 +45,13 @@ FORMAT = "usdies-blender-manifest"
 MANIFEST_VERSION = 1
 """The manifest's ``version`` field (bumped when a field changes meaning)."""
 LUMENS_PER_WATT = 177.83
-"""Cycles' constant: its IES reader divides candela by it. usdies.blender sets the IES node's
+"""Cycles' constant: its IES reader divides candela by it. usdies_blender sets the IES node's
 Strength to it, so that one candela of the file is one Blender W/sr (the importer's 1:1)."""
 
 _BLENDER_TYPES = {"SphereLight": ("POINT", None), "DiskLight": ("AREA", "DISK"),
                   "RectLight": ("AREA", "RECTANGLE")}
 """USD light type -> (Blender light type, area shape), as Blender's USD importer maps them
-(a sphere light with a cone becomes a spot light there; usdies.blender makes it a point light
+(a sphere light with a cone becomes a spot light there; usdies_blender makes it a point light
 again, the IES file being the distribution)."""
 
 
@@ -91,7 +91,7 @@ def _reprocess_hint(stage: Any, stage_path: str) -> str:
 def _get(prim: Any, name: str, code: Any, default: Any = None) -> Any:
     """The attribute's value at `code` as it is (:mod:`.values` checks it), `default` where
     it is not authored."""
-    from .values import get
+    from ...usd.values import get
 
     attr = prim.GetAttribute(name)
     if not attr or not attr.HasAuthoredValue():
@@ -109,7 +109,7 @@ _ANIMATABLE = ("inputs:intensity", "inputs:exposure", "inputs:color",
 def blender_manifest(stage_path: str | os.PathLike[str],
                      time: float | None = None) -> dict[str, Any]:
     """Every processed photometric light of a stage processed for the ``cycles`` target, as
-    JSON-ready data for :func:`usdies.blender.apply_photometry`.
+    JSON-ready data for :func:`usdies.adapters.blender.usdies_blender.apply_photometry`.
 
     Per light (``lights``, in stage order): ``path`` and ``name`` of the prim, ``usd_type``,
     ``blender_type`` (``POINT`` or ``AREA``) and ``shape`` (``DISK``/``RECTANGLE`` for area
@@ -143,14 +143,14 @@ def blender_manifest(stage_path: str | os.PathLike[str],
     """
     from pxr import Usd, UsdGeom
 
-    from . import schema as S
-    from . import values as V
-    from .controls import read_light
-    from .interop import luminance
+    from ...usd import schema as S
+    from ...usd import values as V
+    from ...usd.controls import read_light
+    from ...usd.interop import luminance
 
     path = os.path.abspath(os.fspath(stage_path))
     S.ensure_registered()
-    from .layers import open_stage
+    from ...usd.layers import open_stage
 
     stage = open_stage(path)
     photometric = [p for p in Usd.PrimRange.Stage(stage, Usd.TraverseInstanceProxies())
@@ -274,7 +274,7 @@ def blender_manifest(stage_path: str | os.PathLike[str],
     if animated_any:
         notes.append("animated lights: the manifest holds their values at one time "
                      f"({'the default time' if time is None else f'time {time:g}'}); "
-                     "usdies.blender applies them as constants")
+                     "usdies_blender applies them as constants")
     return {
         "format": FORMAT, "version": MANIFEST_VERSION, "usdies": __version__, "notes": notes,
         "stage": path, "target": "cycles", "up_axis": up, "meters_per_unit": mpu,
@@ -297,7 +297,7 @@ def write_manifest(stage_path: str | os.PathLike[str], out: str | os.PathLike[st
                    time: float | None = None) -> dict[str, Any]:
     """Write :func:`blender_manifest` of `stage_path` (at `time`) as JSON to `out`
     (atomically); return it."""
-    from .._atomic import atomic_write_bytes
+    from ..._atomic import atomic_write_bytes
 
     manifest = blender_manifest(stage_path, time)
     atomic_write_bytes(os.fspath(out), (json.dumps(manifest, indent=1) + "\n").encode())
@@ -315,7 +315,7 @@ _DRIVER = (
     "spec.loader.exec_module(module)\n"
     "raise SystemExit(module.main(sys.argv[2:]))\n"
 )
-"""Loads usdies/blender.py by its path in Blender's Python (which has no usdies) and runs its
+"""Loads usdies_blender.py by its path in Blender's Python (which has no usdies) and runs its
 ``main``: by path, not as a script, so that usdies' own module names (profile.py...) never
 shadow the standard library there."""
 
@@ -350,14 +350,14 @@ def build_blend(stage_path: str | os.PathLike[str], output: str | os.PathLike[st
 
     Writes the manifest (at stage time `time`; None: the default time) to ``OUT.usdies.json``
     beside `output` (OUT without ``.blend``), then
-    runs :mod:`usdies.blender` in Blender's Python (:func:`bpy_python`) as a subprocess: it
+    runs :mod:`.usdies_blender` in Blender's Python (:func:`bpy_python`) as a subprocess: it
     imports the stage with ``bpy.ops.wm.usd_import``, applies the photometry, makes the
     stage's camera the scene camera and Cycles the engine, saves `output` and, with `render`,
     renders the stage camera's view to that image (``.exr``: 32-bit float, scene-linear;
     otherwise through Blender's view transform, `exposure` stops on top: the scene is lit in
     physical units, so a street at 20 lux wants about +4).
 
-    Returns the summary :func:`usdies.blender.apply_photometry` gives, with ``manifest`` (its
+    Returns the summary :func:`.usdies_blender.apply_photometry` gives, with ``manifest`` (its
     path) and ``blend`` added. Raises UsdiesError naming the stage when the manifest cannot be
     made or Blender fails; lights Blender's importer did not bring in are listed in the
     summary's ``unmatched`` (not an error here).
@@ -377,7 +377,7 @@ def build_blend(stage_path: str | os.PathLike[str], output: str | os.PathLike[st
         raise
     except Exception as exc:  # pxr's errors reading an odd stage
         raise UsdiesError(f"{stage}: cannot read the stage for Blender: {exc}") from None
-    script = Path(__file__).resolve().parents[1] / "blender.py"
+    script = Path(__file__).resolve().parent / "usdies_blender.py"
     with tempfile.TemporaryDirectory(prefix="usdies_blender_") as tmp:
         summary_path = os.path.join(tmp, "summary.json")
         cmd = [exe, "-c", _DRIVER, str(script), stage, "--manifest", manifest_path,
