@@ -34,7 +34,8 @@ from pxr import Sdf
 import usdies
 from usdies.adapters.blender import blender_manifest, write_manifest
 from usdies.errors import UsdiesError
-from usdies.usd.interop import TARGETS, reader_flux
+from usdies.usd.interop import TARGETS
+from usdies.usd.renderer_files import reader_flux
 from usdies.usd.process import process
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -63,7 +63,8 @@ import usdies
 from usdies import write_ies
 from usdies.photometry import as_type_c, intensity_at, tilt_factor
 from usdies.profile import PhotometricProfile, PhotometricType, Symmetry
-from usdies.usd.interop import SEAM, TARGETS, renderer_profile
+from usdies.usd.interop import TARGETS
+from usdies.usd.renderer_files import SEAM, renderer_profile
 
 TOL = 1e-3
 FLOOR = 1e-5

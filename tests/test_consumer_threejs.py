@@ -56,7 +56,8 @@ from corpus import ROOT, readable_profiles, require_corpus
 import usdies
 from usdies.photometry import as_type_c, intensity_at, tilt_factor
 from usdies.profile import PhotometricType
-from usdies.usd.interop import TARGETS, Target, renderer_profile
+from usdies.usd.interop import TARGETS, Target
+from usdies.usd.renderer_files import renderer_profile
 
 NODE_DIR = ROOT / "tests" / "node"
 SCRIPT = NODE_DIR / "read_ies.mjs"

@@ -147,10 +147,10 @@ def _cycles_angles(local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def test_cycles_reads_a_file_with_catmull_rom(tmp_path: Path) -> None:
     """Real Cycles reads a coarse narrow beam as usdies' model of its reader says
-    (usdies.usd.interop.cycles_reading), and not as a bilinear reader would: the model
+    (usdies.usd.renderer_files.cycles_reading), and not as a bilinear reader would: the model
     within 0.1 % of the peak RMS, where bilinear is several % off."""
     from usdies.photometry import intensity_at
-    from usdies.usd.interop import cycles_reading
+    from usdies.usd.renderer_files import cycles_reading
 
     exe = bpy_python("the Cycles test")
     profile = _coarse_narrow_beam()
@@ -182,7 +182,7 @@ def test_the_cycles_target_renders_what_usdies_means_on_a_coarse_narrow_beam(
     0.5 % of the peak everywhere of what usdies means, and (mask) the floor receives the
     desired flux within 0.2 % (the floor catches all of the beam)."""
     from usdies.usd import schema as S
-    from usdies.usd.interop import cycles_reading
+    from usdies.usd.renderer_files import cycles_reading
 
     exe = bpy_python("the Cycles test")
     profile = _coarse_narrow_beam()

@@ -26,7 +26,8 @@ import pytest
 from corpus import readable_profiles, require_corpus
 
 from usdies import write_ies
-from usdies.usd.interop import TARGETS, renderer_profile
+from usdies.usd.interop import TARGETS
+from usdies.usd.renderer_files import renderer_profile
 
 
 def _text(profile: object, target: str, tilt: float, folder: str) -> str:

@@ -56,7 +56,7 @@ same light with an IES file emits P x cd / 177.83 W/sr (an area light: 4 P cd co
 Cycles puts the file's C0 on the light's -Y axis and C90 on its -X axis (looking down from +Z,
 C increases clockwise), interpolates the table bicubically (Catmull-Rom: the fractions of
 the actual angles, the slopes of an even grid, wrapped round a full 0..360 set of planes and
-mirrored at a pole the file reaches; usdies.usd.interop.cycles_reading, which
+mirrored at a pole the file reaches; usdies.usd.renderer_files.cycles_reading, which
 tests/test_cycles.py holds to within 0.02 % RMS of a render of a coarse narrow beam) and reads
 a C90-C270 file rotated by -90 degrees. A file Cycles cannot
 read renders black (e.g. type A) or as its fallback, a constant 100 from the IES node; the

@@ -76,7 +76,7 @@ class _Consumer:
     def emitted(self, local: FloatArray) -> FloatArray:
         gamma, c = light_angles(local)
         # the renderer reads the file at its own azimuth: the file angle whose usdies C this is
-        file_c = np.mod((c - self.target.c_offset) * self.target.c_sign, 360.0)
+        file_c = self.target.file_c(c)
         from ..photometry import intensity_at
 
         out: FloatArray = intensity_at(self.ies, file_c, gamma) * self.scale
@@ -91,7 +91,7 @@ def _consumer(prim: Any, target_name: str, time: float | None = None) -> _Consum
     from ..usd import values as V
     from ..usd.assets import parse_profile, read_asset
     from ..usd.controls import read_light
-    from ..usd.interop import TARGETS, luminance
+    from ..usd.interop import TARGETS, emitted_candela, luminance
     from .scene import time_code as code_of
 
     target = TARGETS[target_name]
@@ -117,8 +117,8 @@ def _consumer(prim: Any, target_name: str, time: float | None = None) -> _Consum
     if not normalize:
         raise UsdiesError(f"{prim.GetPath()}: inputs:normalize is off; render it --as a target "
                           "after usdies process (which turns it on)")
-    scale = rule.factor * intensity * 2.0 ** s.exposure \
-        * luminance(s.emitted_color(), s.color_space)
+    scale = emitted_candela(rule.factor, intensity, s.exposure,
+                            luminance(s.emitted_color(), s.color_space))
     return _Consumer(parse_profile(read_asset(asset.resolvedPath), asset.resolvedPath), target,
                      scale, rule.cosine)
 

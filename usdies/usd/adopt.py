@@ -46,8 +46,16 @@ from . import schema
 from . import values as V
 from .assets import allowed_roots, parse_profile, read_asset, relative_asset, unresolved_hint
 from .author import export_if_changed, root_layer
-from .interop import TARGETS, luminance, renderer_profile
+from .interop import (
+    TARGETS,
+    emitted_candela,
+    emitted_color,
+    luminance,
+    usdlux_factor,
+    usdlux_fallback,
+)
 from .layers import open_stage
+from .renderer_files import renderer_profile
 from .variants import Selection, light_variant_sets, variant_path, walk_variants
 
 __all__ = ["AdoptReport", "AdoptedLight", "adopt_stage"]
@@ -149,18 +157,19 @@ def _factor(problems: list[str], prim: Any, light_type: str, normalize: bool,
             time: Any = None) -> float | None:
     """Candela per unit of intensity x 2^exposure x Y x file candela (on the axis); with
     inputs:normalize off the emitter's area in world space (its transform's scale applied).
-    None for a light type without one."""
-    if light_type not in _SIZE:
-        return None
-    if normalize:
-        return 0.25 if light_type == "SphereLight" else 1.0
+    None for a light type without one (UsdLux's rule: :func:`.interop.usdlux_factor`)."""
+    if normalize or usdlux_factor(light_type, normalize) is None:
+        return usdlux_factor(light_type, normalize)
     size = {"minimum": 0.0, "maximum": V.FLOAT_MAX}
+
+    def dimension(name: str) -> float:
+        fallback = float(usdlux_fallback(light_type, name))  # type: ignore[arg-type]
+        return _number(problems, prim, (name, name.split(":")[-1]), fallback, time, **size)
+
     if light_type == "RectLight":
-        area = _number(problems, prim, ("inputs:width", "width"), 1.0, time, **size) \
-            * _number(problems, prim, ("inputs:height", "height"), 1.0, time, **size)
+        area = dimension("inputs:width") * dimension("inputs:height")
     else:   # a sphere's or a disk's projected area
-        r = _number(problems, prim, ("inputs:radius", "radius"), 0.5, time, **size)
-        area = math.pi * r * r
+        area = math.pi * dimension("inputs:radius") ** 2
     try:
         scale = _world_area_scale(prim, time)
     except Exception as exc:   # an xformOp of a type USD cannot compose: Tf's error
@@ -171,7 +180,7 @@ def _factor(problems: list[str], prim: Any, light_type: str, normalize: bool,
         problems.append(f"its world transform scales its area by {scale}; expected a finite "
                         "scale (an xformOp on it or above it is not finite)")
         return 1.0
-    return area * scale
+    return usdlux_factor(light_type, normalize, area * scale)
 
 
 
@@ -236,7 +245,7 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
     """Adopt one light (in the variants `selections`, where its override goes) into
     `layer`, its entry added to `report`; its profile is written into `profiles_dir` (over
     a file usdies did not write only with `overwrite`)."""
-    from pxr import Sdf, Usd, UsdLux
+    from pxr import Sdf, Usd
 
     from .controls import color_space_of
     from .ledger import claim, wrote
@@ -257,7 +266,7 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
                                                   "overridden; adopt the asset itself")
         return
     light_type = str(prim.GetTypeName())
-    if light_type not in _SIZE:
+    if usdlux_factor(light_type, True) is None:
         entry.message = f"a {light_type} has no single intensity factor to carry over"
         return
     if not asset.resolvedPath:
@@ -282,10 +291,10 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
         color = V.color(problems, *_input(prim, ("inputs:color", "color"), time))
         if _flag(problems, prim, ("inputs:enableColorTemperature", "enableColorTemperature"),
                  time):   # what the light emits: the colour times its blackbody's
-            b = UsdLux.BlackbodyTemperatureAsRgb(_number(
-                problems, prim, ("inputs:colorTemperature", "colorTemperature"), 6500.0, time,
-                above=0.0, maximum=1e6))
-            color = (color[0] * b[0], color[1] * b[1], color[2] * b[2])
+            color = emitted_color(color, _number(
+                problems, prim, ("inputs:colorTemperature", "colorTemperature"),
+                float(usdlux_fallback(light_type, "inputs:colorTemperature")),  # type: ignore[arg-type]
+                time, above=0.0, maximum=1e6))
         intensity = _number(problems, prim, ("inputs:intensity", "intensity"), 1.0, time,
                             minimum=0.0, maximum=V.FLOAT_MAX)
         exposure = _number(problems, prim, ("inputs:exposure", "exposure"), 0.0, time,
@@ -294,8 +303,8 @@ def _adopt_light(prim: Any, selections: tuple[Selection, ...], layer: Any,
                                                    "shaping:ies:normalize"), time)
         if problems:
             return "; ".join(problems)
-        m = intensity * 2.0 ** exposure * luminance((color[0], color[1], color[2]), space) \
-            * factor
+        m = emitted_candela(factor, intensity, exposure,
+                            luminance((color[0], color[1], color[2]), space))
         if shaping_normalize:
             v = profile.vertical_angles
             hemisphere = bool(v[-1] - v[0] <= 90.0 + math.degrees(0.1))

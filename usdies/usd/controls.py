@@ -87,12 +87,9 @@ class LightSettings(NamedTuple):
     def emitted_color(self) -> tuple[float, float, float]:
         """inputs:color times the blackbody colour of the colour temperature (UsdLux's own,
         normalised to luminance 1), linear RGB: what the light's luminance is made of."""
-        if self.color_temperature is None:
-            return self.color
-        from pxr import UsdLux
+        from .interop import emitted_color
 
-        b = UsdLux.BlackbodyTemperatureAsRgb(self.color_temperature)
-        return (self.color[0] * b[0], self.color[1] * b[1], self.color[2] * b[2])
+        return emitted_color(self.color, self.color_temperature)
 
 
 class LightError(UsdiesError):
@@ -279,7 +276,12 @@ def _settings(prim: Any, values: dict[str, Any], space: str) -> LightSettings:
     raises it for the light), never an exception that would lose the stage's other lights."""
     from pxr import UsdLux
 
-    from .interop import COLOUR_SPACES
+    from .interop import COLOUR_SPACES, usdlux_fallback
+
+    prim_type = str(prim.GetTypeName())
+
+    def fallback(name: str) -> float:
+        return float(usdlux_fallback(prim_type, name))  # type: ignore[arg-type]
 
     problems: list[str] = []
     asset = V.asset(problems, F.FILE, values.get(F.FILE))
@@ -314,12 +316,14 @@ def _settings(prim: Any, values: dict[str, Any], space: str) -> LightSettings:
         tolerance=V.number(problems, F.BAKE_TOLERANCE, values.get(F.BAKE_TOLERANCE),
                            F.DEFAULT_TOLERANCE, above=0.0),
         color=color,
-        exposure=V.number(problems, "inputs:exposure", values.get("inputs:exposure"), 0.0,
+        exposure=V.number(problems, "inputs:exposure", values.get("inputs:exposure"),
+                          fallback("inputs:exposure"),
                           minimum=-V.EXPOSURE_LIMIT, maximum=V.EXPOSURE_LIMIT,
                           unit=" of stops"),
         color_space=space, shaping=tuple(shaping),
         color_temperature=V.number(problems, "inputs:colorTemperature",
-                                   values.get("inputs:colorTemperature"), 6500.0, above=0.0,
+                                   values.get("inputs:colorTemperature"),
+                                   fallback("inputs:colorTemperature"), above=0.0,
                                    maximum=1e6, unit=" of kelvin")
         if enable else None,
         problems=tuple(problems))

@@ -23,8 +23,9 @@ from ..errors import UsdiesError
 from ..formats import write_ies
 from ..profile import PhotometricProfile
 from .assets import check_roots, parse_profile, profile_sha256, read_asset
-from .interop import Target, reader_flux, renderer_profile
+from .interop import Target
 from .ledger import claim
+from .renderer_files import reader_flux, renderer_profile
 
 __all__ = ["RendererFile", "TextureStore", "prepare_output"]
 
@@ -36,12 +37,12 @@ BakeKey = tuple[str, str, float]
 @dataclass(frozen=True)
 class RendererFile:
     """A profile written for a target's renderers (see
-    :func:`usdies.usd.interop.renderer_profile`), in the store."""
+    :func:`usdies.usd.renderer_files.renderer_profile`), in the store."""
 
     path: str
     """The LM-63-2002 file."""
     flux: float
-    """Its luminous flux as the target's renderers read it (:func:`usdies.usd.interop.
+    """Its luminous flux as the target's renderers read it (:func:`usdies.usd.renderer_files.
     reader_flux`), lumens (lm)."""
     projected: float
     """Its cos-weighted flux over the front hemisphere as they read it, lumens (lm)."""

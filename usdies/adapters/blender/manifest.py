@@ -88,6 +88,12 @@ def _reprocess_hint(stage: Any, stage_path: str) -> str:
             f"OUTDIR/{os.path.basename(stage_path)}")
 
 
+_SIZE_OWNER = {"inputs:radius": "SphereLight", "inputs:width": "RectLight",
+               "inputs:height": "RectLight"}
+"""For a size the light's type does not have (a sphere's width), the manifest lists UsdLux's
+fallback on a type that has it."""
+
+
 def _get(prim: Any, name: str, code: Any, default: Any = None) -> Any:
     """The attribute's value at `code` as it is (:mod:`.values` checks it), `default` where
     it is not authored."""
@@ -146,7 +152,7 @@ def blender_manifest(stage_path: str | os.PathLike[str],
     from ...usd import schema as S
     from ...usd import values as V
     from ...usd.controls import read_light
-    from ...usd.interop import luminance
+    from ...usd.interop import luminance, usdlux_fallback
 
     path = os.path.abspath(os.fspath(stage_path))
     S.ensure_registered()
@@ -209,8 +215,10 @@ def blender_manifest(stage_path: str | os.PathLike[str],
         radius, width, height = (
             V.number(problems, name, _get(prim, name, code), fallback, minimum=0.0,
                      maximum=V.FLOAT_MAX) if name in sizes else fallback
-            for name, fallback in (("inputs:radius", 0.5), ("inputs:width", 1.0),
-                                   ("inputs:height", 1.0)))
+            for name, fallback in (
+                (n, float(usdlux_fallback(s.prim_type, n)  # type: ignore[arg-type]
+                          or usdlux_fallback(_SIZE_OWNER[n], n)))
+                for n in ("inputs:radius", "inputs:width", "inputs:height")))
         treat = V.flag(problems, "treatAsPoint", _get(prim, "treatAsPoint", code), False) \
             if s.prim_type == "SphereLight" else False
         xformable = UsdGeom.Xformable(prim)
