@@ -35,8 +35,8 @@ import usdies
 from usdies.adapters.blender import blender_manifest, write_manifest
 from usdies.errors import UsdiesError
 from usdies.usd.interop import TARGETS
-from usdies.usd.renderer_files import reader_flux
 from usdies.usd.process import process
+from usdies.usd.renderer_files import reader_flux
 
 ROOT = Path(__file__).resolve().parent.parent
 DRIVER = ROOT / "tests" / "blender" / "render_stage.py"

@@ -223,7 +223,9 @@ def test_a_bug_in_one_light_fails_that_light_not_the_stage(
         return call
 
     if where == "reading":
-        monkeypatch.setattr(P, "_read", unlucky(P._read, lambda prim, *_: prim.GetName() == "B"))
+        from usdies.usd import reading as R
+
+        monkeypatch.setattr(R, "_read", unlucky(R._read, lambda prim, *_: prim.GetName() == "B"))
     elif where == "baking":
         monkeypatch.setattr(P, "_bake", unlucky(P._bake, lambda s, *_: s.multiplier == 7.0))
     else:

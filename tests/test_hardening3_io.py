@@ -223,8 +223,8 @@ def test_equal_profiles_beside_different_tilt_files_get_their_own_results(
     renderer file, and the two renderer files were one name."""
     import usdies
     from usdies.usd.interop import DEFAULT_TARGET, TARGETS
-    from usdies.usd.renderer_files import renderer_profile
     from usdies.usd.process import process_stage
+    from usdies.usd.renderer_files import renderer_profile
 
     a, b = tilted_pair(tmp_path / "shot")
     assert a.read_bytes() == b.read_bytes()

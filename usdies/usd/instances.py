@@ -21,7 +21,11 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+if TYPE_CHECKING:
+    from .reading import LightRecord
+    from .results import Timeline
 
 __all__ = ["InstanceRef", "instance_ref", "is_search_path", "wrapper_name"]
 
@@ -98,3 +102,47 @@ def wrapper_name(asset: str, prim_path: str, content: list[tuple[str, Any]]) -> 
         for rel, tl in content]}, sort_keys=True)
     stem = os.path.splitext(os.path.basename(asset))[0]
     return f"{stem}.{hashlib.sha256(key.encode()).hexdigest()[:12]}.photometric.usda"
+
+
+def plan_instances(instanced: dict[str, list[tuple[LightRecord, Timeline]]], outdir: str
+                    ) -> tuple[dict[str, Any], dict[str, Any],
+                               dict[str, list[tuple[LightRecord, Timeline]]]]:
+    """Which instances keep their instancing: per referenced asset prim, the instances whose
+    lights have the most common results (in the asset's own time) share one wrapper; the
+    others are de-instanced. Returns (wrapper file name -> layer, instance path ->
+    the Sdf.Reference to author on it, de-instanced instance path -> its lights)."""
+    from collections import Counter
+
+    from pxr import Sdf
+
+    from .author import wrapper_layer
+    from .results import Timeline
+
+    by_asset: dict[tuple[str, str], dict[str, tuple[Any, ...]]] = {}
+    for inst, recs in instanced.items():
+        ref = recs[0][0].instance
+        assert ref is not None
+        # one instance: one time mapping for all its lights
+        content = tuple(sorted(
+            (rec.instance.relative if rec.instance else "", Timeline(tl.default, tuple(
+                (ref.to_asset_time(t), r) for t, r in tl.samples), tl.animated))
+            for rec, tl in recs))
+        by_asset.setdefault((ref.asset, ref.prim_path), {})[inst] = content
+    wrappers: dict[str, Any] = {}
+    retarget: dict[str, Any] = {}
+    deinstanced: dict[str, list[tuple[LightRecord, Timeline]]] = {}
+    for (asset, prim_path), contents in by_asset.items():
+        common, _n = Counter(contents.values()).most_common(1)[0]
+        name = wrapper_name(asset, prim_path, list(common))
+        first = next(iter(contents))
+        authored = instanced[first][0][0].instance.authored  # type: ignore[union-attr]
+        wrappers[name] = wrapper_layer(asset, prim_path, list(common), outdir, authored)
+        for inst, content in contents.items():
+            if content == common:
+                ref = instanced[inst][0][0].instance
+                assert ref is not None
+                retarget[inst] = Sdf.Reference(f"./{name}", prim_path,
+                                               Sdf.LayerOffset(ref.offset, ref.scale))
+            else:
+                deinstanced[inst] = instanced[inst]
+    return wrappers, retarget, deinstanced

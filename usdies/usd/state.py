@@ -26,16 +26,26 @@ stage; anything else, or no record, or a record that does not read, processes th
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 from collections.abc import Iterable
-from typing import Any
+from dataclasses import asdict
+from typing import TYPE_CHECKING, Any
 
 from .._atomic import atomic_write_bytes
 from .._version import __version__
+from ..errors import UsdiesError
 
-__all__ = ["ENVIRONMENT", "record_path", "save_record", "unchanged_report"]
+if TYPE_CHECKING:
+    from .controls import LightError, LightSettings
+    from .reports import StageReport
+    from .results import LightResult
+    from .store import TextureStore
+
+__all__ = ["ENVIRONMENT", "record_path", "report_from_record", "save_record",
+           "save_run_record", "unchanged_report"]
 
 ENVIRONMENT = ("USDIES_ALLOWED_ROOTS", "USDIES_CONFIG", "PXR_AR_DEFAULT_SEARCH_PATH",
                "PXR_PLUGINPATH_NAME")
@@ -150,3 +160,66 @@ def unchanged_report(outdir: str, root_out: str, settings: dict[str, Any]
         return report
     except (OSError, ValueError, KeyError, TypeError):
         return None
+
+
+# -- the record of a run, from and to its report -------------------------------------------
+def report_from_record(recorded: dict[str, Any], stage_path: str, output: str) -> StageReport:
+    """A recorded report (``asdict`` of a StageReport), for the stage as named now."""
+    from .reports import LightReport, StageReport
+
+    d = dict(recorded)
+    lights = [LightReport(**lr) for lr in d.pop("lights")]
+    d.update(stage=stage_path, output=output, profiles_baked=0, unchanged=True)
+    return StageReport(lights=lights, **d)
+
+
+def save_run_record(report: StageReport, settings: dict[str, Any], outdir: str, root_out: str,
+                 photo_out: str, wrappers: list[str],
+                 shas: dict[LightSettings, str | LightError],
+                 computed: dict[LightSettings, LightResult | LightError],
+                 store: TextureStore, arcs: list[tuple[str, str]], clip_layers: set[str]
+                 ) -> None:
+    """Keep what this clean run depended on and wrote (see :mod:`.state`); a record that
+    cannot be written only costs the next run its shortcut."""
+    from ..formats._common import real_path
+    from ..formats.ies import tilt_file
+    from .assets import split_package
+    from .controls import LightError
+    from .instances import is_search_path
+    from .results import LightResult
+
+    profiles: set[str] = set()
+    search = set(arcs)
+    for s, sha in shas.items():
+        if isinstance(sha, LightError) or s.resolved is None:
+            continue
+        on_disk = split_package(s.resolved)[0]
+        try:   # (steady while a library republishes the profile: a symlink swapped in)
+            profiles.add(real_path(on_disk))
+        except UsdiesError:
+            return   # what the run depended on cannot be said: no shortcut next time
+        if s.file and is_search_path(s.file):
+            search.add((s.file, s.resolved))
+        try:
+            tilt = store.result(sha, s.layout, s.tolerance)[1].tilt
+        except UsdiesError:
+            continue
+        if tilt is not None and tilt.source != "include":
+            # the file the reader read: found case-insensitively, or by the last part of a
+            # name with a folder part (joining the name as written watched a file that is
+            # not there, and every run then counted as changed)
+            read = tilt_file(os.path.dirname(on_disk), tilt.source)[0]
+            if read is not None:
+                profiles.add(read)
+    outputs = {root_out, photo_out, *wrappers}
+    for r in computed.values():
+        if isinstance(r, LightResult):
+            outputs.add(os.path.join(outdir, r.store_path))
+            outputs.add(os.path.normpath(os.path.join(outdir, r.ies_file)))
+    with contextlib.suppress(OSError, UsdiesError):
+        save_record(outdir, root_out, settings=settings, layers=report.layers,
+                    profiles=profiles, search_assets=search,
+                    watched_folders=sorted({os.path.dirname(c) for c in clip_layers}),
+                    outputs=[o for o in outputs if os.path.isfile(o)],
+                    report={k: v for k, v in asdict(report).items()
+                            if k not in ("stage", "output", "profiles_baked", "notes")})
