@@ -18,7 +18,6 @@ import usdies
 from usdies import PhotometricType, Symmetry, make_profile
 from usdies.bake import choose_bake, sample_texture
 from usdies.photometry import (
-    _pchip_slopes,
     as_type_c,
     intensity,
     intensity_at,
@@ -26,6 +25,7 @@ from usdies.photometry import (
     luminous_flux,
     mean_over_c,
 )
+from usdies.photometry.cubic import pchip_slopes
 
 CUBIC = "cubic"
 
@@ -75,7 +75,7 @@ def test_pchip_slopes_are_scipys() -> None:
         y = rng.random((5, n)) * (rng.random((5, n)) > 0.3)    # flats and sign changes
         y[0] = 7.0
         want = PchipInterpolator(x, y, axis=1).derivative()(x)
-        np.testing.assert_allclose(_pchip_slopes(x, y), want, rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(pchip_slopes(x, y), want, rtol=1e-13, atol=1e-15)
 
 
 def test_rotational_cubic_is_the_pchip_through_nadir_and_zenith() -> None:

@@ -345,14 +345,16 @@ def test_integrals_in_blocks_of_rows_are_the_whole_table_integrals(
     tables); and against the closed form, 4 pi A for A (1 + k cos C sin gamma) on a full
     circle (the cos C term integrates to zero on any even grid of planes)."""
     from usdies import photometry
+    from usdies.photometry import grid
+    from usdies.photometry.flux import c_integral
 
-    whole = [(luminous_flux(p).value, photometry._c_integral(p) if p.photometric_type
+    whole = [(luminous_flux(p).value, c_integral(p) if p.photometric_type
               is usdies.PhotometricType.C else None) for p in _grid_cases()]
-    monkeypatch.setattr(photometry, "BLOCK_VALUES", 7)
+    monkeypatch.setattr(grid, "BLOCK_VALUES", 7)
     for p, (flux, c_int) in zip(_grid_cases(), whole, strict=True):
         assert luminous_flux(p).value == flux
         if c_int is not None:
-            assert np.array_equal(photometry._c_integral(p), c_int)
+            assert np.array_equal(c_integral(p), c_int)
     v = np.linspace(0, 180, 61)
     h = np.linspace(0, 360, 97, endpoint=False)
     p = make_profile(v, h, 100 * (1 + 0.5 * np.cos(np.radians(h))[:, None]

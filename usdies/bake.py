@@ -60,14 +60,6 @@ from ._image import check_complete, write_image
 from ._version import __version__
 from .errors import UsdiesError
 from .photometry import (
-    _c_integral,
-    _Cubic,
-    _cubic_at,
-    _cubic_grid,
-    _exact,
-    _is_cubic,
-    _plane_grid,
-    _row_blocks,
     as_type_c,
     intensity_at,
     intensity_grid,
@@ -77,6 +69,9 @@ from .photometry import (
     resampling_error,
     tilt_factor,
 )
+from .photometry.cubic import Cubic, cubic_at, cubic_grid
+from .photometry.flux import c_integral, exact_flux
+from .photometry.grid import is_cubic, plane_grid, row_blocks
 from .profile import FloatArray, PhotometricProfile, readonly
 
 __all__ = ["DEFAULT_TOLERANCE", "DTYPES", "LAYOUTS", "BakeChoice", "BakeResult", "bake_profile",
@@ -326,7 +321,7 @@ def _plane_weights(profile: PhotometricProfile) -> tuple[FloatArray, bool]:
     sym = profile.symmetry
     if sym is Symmetry.ROTATIONAL:
         return np.array([1.0]), False
-    h, wrap = _plane_grid(profile) if sym is Symmetry.NONE else (profile.horizontal_angles,
+    h, wrap = plane_grid(profile) if sym is Symmetry.NONE else (profile.horizontal_angles,
                                                                  False)
     d = np.diff(h)
     w = np.zeros(h.size)
@@ -368,7 +363,7 @@ def _plane_stats(profile: PhotometricProfile, g: FloatArray) -> tuple[float, Flo
     nv = v.size
     node1, node2 = np.zeros(nv), np.zeros(nv)        # sum_p w_p T[p, k], sum_p w_p T[p, k]^2
     cross = np.zeros(max(nv - 1, 0))                 # sum_p w_p T[p, k] T[p, k + 1]
-    for i, j in _row_blocks(table.shape[0], nv):
+    for i, j in row_blocks(table.shape[0], nv):
         blk, wb = table[i:j], w[i:j]
         node1 += wb @ blk
         node2 += wb @ (blk * blk)
@@ -394,7 +389,7 @@ def _plane_stats(profile: PhotometricProfile, g: FloatArray) -> tuple[float, Flo
         kf, tf = gi[few], gt[few]
         uf = 1.0 - tf
         top, bottom = np.full(few.size, -np.inf), np.full(few.size, np.inf)
-        for i, j in _row_blocks(table.shape[0], few.size):
+        for i, j in row_blocks(table.shape[0], few.size):
             vals = table[i:j, kf] * uf + table[i:j, kf + 1] * tf
             np.maximum(top, vals.max(axis=0), out=top)
             np.minimum(bottom, vals.min(axis=0), out=bottom)
@@ -466,7 +461,7 @@ class _Evaluator1D:
         return float((dev * lit).max()) / self.peak
 
 
-def _cubic_curve_max(field: _Cubic) -> float:
+def _cubic_curve_max(field: Cubic) -> float:
     """The largest mean over C of a type C profile's cubic reconstruction, candela: at the
     stored vertical angles and the 1D error's test directions (the mean of several planes'
     cubics may peak between the stored angles), the value a 1D texel of 1 stands for."""
@@ -474,7 +469,7 @@ def _cubic_curve_max(field: _Cubic) -> float:
     return float(max(field.c_mean(field.v).max(), field.c_mean(g).max()))
 
 
-def _plane_stats_cubic(profile: PhotometricProfile, field: _Cubic,
+def _plane_stats_cubic(profile: PhotometricProfile, field: Cubic,
                        g: FloatArray) -> tuple[float, FloatArray, FloatArray, FloatArray,
                                                FloatArray]:
     """:func:`_plane_stats` of the cubic reconstruction: each plane's cubic along the vertical
@@ -486,7 +481,7 @@ def _plane_stats_cubic(profile: PhotometricProfile, field: _Cubic,
         w[0] += wc[-1]                               # the closing plane is the first one
     s1, s2 = np.empty(g.size), np.empty(g.size)
     hi, lo = np.empty(g.size), np.empty(g.size)
-    for i, j in _row_blocks(g.size, field.ext_x.size):
+    for i, j in row_blocks(g.size, field.ext_x.size):
         planes = field.rows_at(g[i:j])[:, field.off:field.off + rows]
         s1[i:j] = planes @ w
         s2[i:j] = (planes * planes) @ w
@@ -499,7 +494,7 @@ class _Evaluator1DCubic(_Evaluator1D):
     """:class:`_Evaluator1D` of the cubic reconstruction: the texels hold the mean over C of
     the cubic at their centres, and the error is measured against each plane's cubic."""
 
-    def __init__(self, profile: PhotometricProfile, field: _Cubic,
+    def __init__(self, profile: PhotometricProfile, field: Cubic,
                  peak: float | None = None) -> None:
         self.field = field
         self.nodes = profile.vertical_angles
@@ -522,13 +517,13 @@ class _Evaluator2D:
     seed (the same profile always gets the same figures)."""
 
     def __init__(self, profile: PhotometricProfile, peak: float | None = None,
-                 field: _Cubic | None = None) -> None:
+                 field: Cubic | None = None) -> None:
         self.g, self.c, self.sin = _test_directions()
         self.field = field
         if field is None:
             self.truth = intensity_at(profile, self.c, self.g)
         else:
-            self.truth = _cubic_at(field, self.c, self.g) * tilt_factor(profile, 0.0)
+            self.truth = cubic_at(field, self.c, self.g) * tilt_factor(profile, 0.0)
         self.peak = profile.max_candela if peak is None else peak
         self.profile = profile
         self._lookups: dict[tuple[int, int], tuple[Any, ...]] = {}
@@ -538,7 +533,7 @@ class _Evaluator2D:
         if self.field is None:
             out = intensity_grid(self.profile, _centres(w, 360.0), _centres(h, 180.0))
         else:
-            out = _cubic_grid(self.field, _centres(w, 360.0), _centres(h, 180.0))
+            out = cubic_grid(self.field, _centres(w, 360.0), _centres(h, 180.0))
         out /= self.peak
         return out
 
@@ -597,10 +592,10 @@ def choose_bake(profile: PhotometricProfile, *, layout: str = "auto",
     others (see :func:`bake_profile`). `interpolation` is the reading of the profile the
     texels sample and the errors are measured against (see :func:`bake_profile`).
     """
-    cubic = _is_cubic(interpolation)
+    cubic = is_cubic(interpolation)
     converted, peak = _converted(profile, interpolation)
     return _choose(converted, layout=layout, tolerance=tolerance, size=size, dtype=dtype,
-                   dtypes=dtypes, peak=peak, field=_Cubic(converted) if cubic else None)
+                   dtypes=dtypes, peak=peak, field=Cubic(converted) if cubic else None)
 
 
 def _converted(profile: PhotometricProfile,
@@ -626,7 +621,7 @@ texture counts as reaching it too (the same error to within rounding)."""
 def _choose(profile: PhotometricProfile, *, layout: str, tolerance: float, size: int | None,
             dtype: str | None, dtypes: tuple[str, ...], peak: float | None = None,
             curve: FloatArray | None = None,
-            field: _Cubic | None = None) -> tuple[BakeChoice, FloatArray]:
+            field: Cubic | None = None) -> tuple[BakeChoice, FloatArray]:
     """choose_bake for a type C profile that holds light (`peak`: its peak candela and `curve`
     its :func:`mean_over_c`, when the caller has them); with `field`, its cubic
     reconstruction, of that reading."""
@@ -821,7 +816,7 @@ def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layou
              interpolation: str = "linear") -> _Job:
     """Everything :func:`bake_profile` does but the write (the benchmarks write the same image
     with OpenImageIO alone beside it)."""
-    if _is_cubic(interpolation):
+    if is_cubic(interpolation):
         return _prepare_cubic(profile, path, layout=layout, tolerance=tolerance, size=size,
                               dtype=dtype)
     target = os.fspath(path)
@@ -832,11 +827,11 @@ def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layou
     # resampled once (types A/B), its peak and (type C) its C integral computed once, for the
     # choice, the flux and the metadata alike
     converted, peak = _converted(profile)
-    c_int = _c_integral(profile) if converted is profile else None
+    c_int = c_integral(profile) if converted is profile else None
     curve = None if c_int is None else c_int / (2.0 * math.pi)      # mean_over_c
     choice, texels = _choose(converted, layout=layout, tolerance=tolerance, size=size,
                              dtype=dtype, dtypes=allowed, peak=peak, curve=curve)
-    flux = (luminous_flux(profile) if c_int is None else _exact(profile, 0.0, c_int)).value
+    flux = (luminous_flux(profile) if c_int is None else exact_flux(profile, 0.0, c_int)).value
     resampled = None
     if converted is not profile:
         resampled = resampling_error(profile, converted).rms
@@ -857,7 +852,7 @@ def _prepare_cubic(profile: PhotometricProfile, path: str | os.PathLike[str], *,
     if dtype is not None and dtype not in allowed:
         raise UsdiesError(f"{target}: a {suffix} file cannot hold {dtype} texels")
     converted, peak = _converted(profile, "cubic")
-    field = _Cubic(converted)
+    field = Cubic(converted)
     choice, texels = _choose(converted, layout=layout, tolerance=tolerance, size=size,
                              dtype=dtype, dtypes=allowed, peak=peak, field=field)
     flux = luminous_flux(profile, interpolation="cubic").value

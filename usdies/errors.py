@@ -12,6 +12,7 @@ import os
 __all__ = [
     "FormatError",
     "LimitError",
+    "MissingDependencyError",
     "ParseError",
     "UsdiesError",
     "WriteError",
@@ -20,6 +21,24 @@ __all__ = [
 
 class UsdiesError(Exception):
     """Base class of every error raised by usdies on purpose."""
+
+
+class MissingDependencyError(UsdiesError, ImportError):
+    """Something asked for needs a package this Python lacks (numpy alone reads, samples and
+    integrates profiles; an install with ``--no-deps``, as into a DCC's Python, leaves the
+    others out). An ImportError too, as the failed import it replaces.
+
+    Attributes:
+        package: the package to install (its name on PyPI, also its import name).
+        purpose: what needed it.
+    """
+
+    def __init__(self, package: str, purpose: str) -> None:
+        self.package = package
+        self.purpose = purpose
+        super().__init__(f"{purpose} needs {package}, which this Python lacks: install it "
+                         f"(pip install {package}; a plain pip install usdies brings it)",
+                         name=package)
 
 
 class FormatError(UsdiesError):
