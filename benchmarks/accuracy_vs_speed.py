@@ -174,20 +174,19 @@ def bake_against_write(profiles: list[tuple[str, PhotometricProfile]],
     """
     import OpenImageIO as oiio
 
-    from usdies.bake import _attributes, _pixels, _prepare
+    from usdies._image import data_attributes, pixel_type, texture_pixels
+    from usdies.bake import prepare_bake
 
-    types = {"uint8": oiio.UINT8, "uint16": oiio.UINT16, "half": oiio.HALF,
-             "float": oiio.FLOAT}
     tmp = Path(tempfile.mkdtemp(prefix="usdies-bench-write-"))
     jobs = []
     for name, p in profiles:
-        job = _prepare(p, tmp / "probe", layout="auto", tolerance=DEFAULT_TOLERANCE, size=None,
-                       dtype=None)
+        job = prepare_bake(p, tmp / "probe", layout="auto", tolerance=DEFAULT_TOLERANCE,
+                           size=None, dtype=None)
         if job.result.layout == "1d":
-            jobs.append((name, p, job, _pixels(job.texels), _attributes(job.meta)))
+            jobs.append((name, p, job, texture_pixels(job.texels), data_attributes(job.meta)))
 
     def bare(path: Path, pixels: Any, dtype: str, attributes: dict[str, Any]) -> None:
-        spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], 1, types[dtype])
+        spec = oiio.ImageSpec(pixels.shape[1], pixels.shape[0], 1, pixel_type(oiio, dtype))
         for k, v in attributes.items():
             spec.attribute(k, v)
         out = oiio.ImageOutput.create(str(path))

@@ -37,26 +37,29 @@ sample the cubic, the errors are measured against it, the flux and the 1D maximu
 and the image says so in ``usdies:interpolation`` (linear bakes carry no such key, so their
 bytes are what they always were).
 
-Images are written through OpenImageIO: uint8 and uint16 as PNG, half and float as OpenEXR,
-and a mip-mapped ``.tx`` through OpenImageIO's texture maker when the path asks for it.
+Images are written by :func:`usdies._image.write_texture` (OpenImageIO, atomically): uint8 and
+uint16 as PNG, half and float as OpenEXR, and a mip-mapped ``.tx`` through OpenImageIO's
+texture maker when the path asks for it; everything before the write needs numpy only.
+
+Longer than 600 lines on purpose: the search (candidate order, the sizes measured once, the
+clamped tolerance) and the 1D and 2D error evaluators it drives share their private state and
+are one job, the choice of a texture; the sampling contract that renderers use is kept beside
+them so that the error the bake measures is the one a renderer sees.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import json
 import math
 import os
-import re
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from ._atomic import publish, temporary_beside
-from ._image import check_complete, write_image
+from ._image import openimageio, write_texture
 from ._version import __version__
 from .errors import UsdiesError
 from .photometry import (
@@ -74,8 +77,9 @@ from .photometry.flux import c_integral, exact_flux
 from .photometry.grid import is_cubic, plane_grid, row_blocks
 from .profile import FloatArray, PhotometricProfile, readonly
 
-__all__ = ["DEFAULT_TOLERANCE", "DTYPES", "LAYOUTS", "BakeChoice", "BakeResult", "bake_profile",
-           "choose_bake", "light_angles", "sample_texture", "texel_lookup"]
+__all__ = ["DEFAULT_TOLERANCE", "DTYPES", "LAYOUTS", "BakeChoice", "BakeJob", "BakeResult",
+           "bake_profile", "choose_bake", "light_angles", "prepare_bake", "sample_texture",
+           "texel_lookup"]
 
 LAYOUTS = ("auto", "1d", "2d")
 """Layouts a bake may ask for (also the schema's photometric:bake:layout tokens)."""
@@ -94,7 +98,6 @@ _TALL_2D = tuple((h, w) for h in (1024, 2048, 4096) for w in (16, 32, 64, 128, 2
 _LIT = 0.01
 _M = 1024                                                  # dense gamma samples for 1D error
 _DENSE_2D = (64, 128)                                      # (gamma, C) strata for 2D error
-_FIXED_DATETIME = "1970:01:01 00:00:00"
 
 
 @dataclass(frozen=True)
@@ -792,30 +795,34 @@ def bake_profile(profile: PhotometricProfile, path: str | os.PathLike[str], *,
     say 1e-12) is not searched for at every size: the most accurate texture tried is baked and
     `BakeResult.unreachable` says so.
     """
-    job = _prepare(profile, path, layout=layout, tolerance=tolerance, size=size, dtype=dtype,
-                   interpolation=interpolation)
-    _write_image(job.result.path, job.texels, job.result.dtype, job.meta)
+    openimageio("baking a texture")      # before the work: without it nothing can be written
+    job = prepare_bake(profile, path, layout=layout, tolerance=tolerance, size=size,
+                       dtype=dtype, interpolation=interpolation)
+    write_texture(job.result.path, job.texels, job.result.dtype, job.meta)
     return job.result
 
 
 @dataclass(frozen=True)
-class _Job:
-    """A bake ready to be written: what :func:`bake_profile` returns, the texels (0..1 before
-    quantising) and the metadata the image carries."""
+class BakeJob:
+    """A bake ready to be written (:func:`prepare_bake`): what :func:`bake_profile` returns,
+    the texels (0..1 before quantising) and the metadata the image carries."""
 
     result: BakeResult
     """The result, its path the image to write."""
     texels: FloatArray
-    """Texel values, 0..1 (the writer quantises them to the result's bit depth)."""
+    """Texel values, fraction of ``result.max_intensity`` (0..1; the writer quantises them to
+    the result's bit depth): N for 1D, H x W for 2D."""
     meta: dict[str, str]
     """The ``usdies:*`` metadata, in the order the image carries it."""
 
 
-def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layout: str,
-             tolerance: float, size: int | None, dtype: str | None,
-             interpolation: str = "linear") -> _Job:
-    """Everything :func:`bake_profile` does but the write (the benchmarks write the same image
-    with OpenImageIO alone beside it)."""
+def prepare_bake(profile: PhotometricProfile, path: str | os.PathLike[str], *, layout: str,
+                 tolerance: float, size: int | None, dtype: str | None,
+                 interpolation: str = "linear") -> BakeJob:
+    """Everything :func:`bake_profile` does but the write, which
+    ``usdies._image.write_texture(job.result.path, job.texels, job.result.dtype, job.meta)``
+    does (the benchmarks write the same image with OpenImageIO alone beside it). The
+    arguments are :func:`bake_profile`'s; needs numpy only."""
     if is_cubic(interpolation):
         return _prepare_cubic(profile, path, layout=layout, tolerance=tolerance, size=size,
                               dtype=dtype)
@@ -843,8 +850,8 @@ def _prepare(profile: PhotometricProfile, path: str | os.PathLike[str], *, layou
 
 
 def _prepare_cubic(profile: PhotometricProfile, path: str | os.PathLike[str], *, layout: str,
-                   tolerance: float, size: int | None, dtype: str | None) -> _Job:
-    """:func:`_prepare` of the cubic reconstruction: the texels sample it, the errors are
+                   tolerance: float, size: int | None, dtype: str | None) -> BakeJob:
+    """:func:`prepare_bake` of the cubic reconstruction: the texels sample it, the errors are
     measured against it and the flux and the 1D maximum are its own."""
     target = os.fspath(path)
     suffix = os.path.splitext(target)[1].lower()
@@ -866,7 +873,7 @@ def _prepare_cubic(profile: PhotometricProfile, path: str | os.PathLike[str], *,
 
 def _job(profile: PhotometricProfile, target: str, suffix: str, choice: BakeChoice,
          texels: FloatArray, *, tolerance: float, max_int: float, flux: float,
-         resampled: float | None, interpolation: str) -> _Job:
+         resampled: float | None, interpolation: str) -> BakeJob:
     """The bake's result and metadata, the image's path given its suffix."""
     if suffix not in (".png", ".exr", ".tx"):
         target += _SUFFIX[choice.dtype]
@@ -888,68 +895,6 @@ def _job(profile: PhotometricProfile, target: str, suffix: str, choice: BakeChoi
         meta["usdies:unreachable"] = choice.unreachable
     if interpolation != "linear":      # linear bakes keep the bytes they always had
         meta["usdies:interpolation"] = interpolation
-    return _Job(BakeResult(target, choice.layout, choice.width, choice.height, choice.dtype,
-                           max_int, choice.error, choice.max_error, tolerance, flux, resampled,
-                           choice.unreachable, interpolation), texels, meta)
-
-
-def _pixels(texels: FloatArray) -> FloatArray:
-    """Texels as the H x W x 1 float32 pixels handed to OpenImageIO."""
-    out: FloatArray = np.ascontiguousarray(
-        (texels[None, :] if texels.ndim == 1 else texels)[:, :, None], dtype=np.float32)
-    return out
-
-
-def _attributes(meta: dict[str, str]) -> dict[str, Any]:
-    """The image attributes of a bake: its metadata, also as one JSON ImageDescription."""
-    return {
-        "ImageDescription": json.dumps(meta, sort_keys=True),
-        "DateTime": _FIXED_DATETIME,      # pinned: the same inputs give the same bytes
-        "oiio:ColorSpace": "Raw",         # data, not colour: no transfer function
-        **meta,
-    }
-
-
-def _write_image(path: str, texels: FloatArray, dtype: str, meta: dict[str, str]) -> None:
-    pixels = _pixels(texels)
-    attributes = _attributes(meta)
-    if os.path.splitext(path)[1].lower() != ".tx":
-        write_image(path, pixels, dtype, attributes)
-        return
-    import OpenImageIO as oiio
-
-    h, w = pixels.shape[:2]
-    spec = oiio.ImageSpec(w, h, 1, {"uint8": oiio.UINT8, "uint16": oiio.UINT16,
-                                    "half": oiio.HALF, "float": oiio.FLOAT}[dtype])
-    for k, v in attributes.items():
-        spec.attribute(k, v)
-    buf = oiio.ImageBuf(spec)
-    buf.set_pixels(oiio.ROI(0, w, 0, h, 0, 1, 0, 1), pixels)
-    config = oiio.ImageSpec(spec)
-    config.attribute("maketx:filtername", "box")
-    config.attribute("maketx:wrapmodes", "periodic,clamp" if h > 1 else "clamp,clamp")
-    config.attribute("maketx:fixnan", "box3")
-    config.attribute("maketx:constant_color_detect", 0)
-    config.attribute("maketx:hash", 0)
-    with temporary_beside(path) as tmp:
-        if not oiio.ImageBufAlgo.make_texture(oiio.MakeTxTexture, buf, tmp, config):
-            raise UsdiesError(f"{path}: cannot make a texture: {oiio.geterror()}")
-        _fixed_dates(tmp)
-        check_complete(tmp, path)
-        publish(tmp, path, sync=False)
-
-
-_TIFF_DATE = re.compile(rb"\d{4}:\d\d:\d\d \d\d:\d\d:\d\d")
-
-
-def _fixed_dates(path: str) -> None:
-    """The same inputs give the same bytes: the texture maker stamps its mip levels' TIFF
-    DateTime tags and the XMP CreateDate with the clock (the first level carries the fixed
-    date usdies sets); every such date is set to that fixed date, of the same length, which
-    keeps every offset in the file and so the file valid."""
-    with open(path, "rb") as f:
-        data = f.read()
-    fixed = _TIFF_DATE.sub(_FIXED_DATETIME.encode(), data)
-    if fixed != data:
-        with open(path, "wb") as f:
-            f.write(fixed)
+    return BakeJob(BakeResult(target, choice.layout, choice.width, choice.height, choice.dtype,
+                              max_int, choice.error, choice.max_error, tolerance, flux,
+                              resampled, choice.unreachable, interpolation), texels, meta)
