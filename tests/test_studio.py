@@ -524,8 +524,8 @@ def test_a_profile_with_an_accented_name_is_read_from_a_usdz_usd_wrote(tmp_path:
     (on the entries that need it, once) without changing what USD reads."""
     import zipfile
 
+    from usdies._zip import mark_utf8_names
     from usdies.usd.assets import read_asset
-    from usdies.usd.package import mark_utf8_names
 
     spot = (PROFILES / "gallery_spot_15.ies").read_bytes()
     package = tmp_path / "bibliothèque.usdz"

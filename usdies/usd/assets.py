@@ -13,6 +13,7 @@ import re
 import stat
 from typing import Any
 
+from .._zip import member
 from ..errors import UsdiesError
 from ..formats import format_for_path, read_profile
 from ..profile import PhotometricProfile
@@ -228,7 +229,7 @@ def _read_packaged(fd: int, package: str, inner: str, resolved: str, limit: int)
         return _read_through_ar(resolved, limit)
     try:
         with os.fdopen(os.dup(fd), "rb") as f, zipfile.ZipFile(f) as archive:
-            info = _member(archive, inner)
+            info = member(archive, inner)
             if info is None:
                 raise UsdiesError(f"{resolved}: {package} holds no file {inner}")
             if info.file_size > limit:
@@ -237,23 +238,6 @@ def _read_packaged(fd: int, package: str, inner: str, resolved: str, limit: int)
             return archive.read(info)
     except (zipfile.BadZipFile, OSError, ValueError) as exc:
         raise UsdiesError(f"{package}: cannot be read as a package ({exc})") from None
-
-
-def _member(archive: Any, inner: str) -> Any:
-    """The entry of a zip `archive` named `inner` as USD finds it: by the name's UTF-8 bytes.
-    USD writes names as UTF-8 without the zip flag that says so (OpenUSD issue 3774), and
-    zipfile decodes such a name as code page 437: "1/Lumière.ies" is then listed as
-    "1/LumiÞre.ies". None when no entry has that name."""
-    try:
-        return archive.getinfo(inner)
-    except KeyError:
-        pass
-    want = inner.encode("utf-8", "surrogateescape")
-    for info in archive.infolist():
-        raw = info.orig_filename.encode("utf-8" if info.flag_bits & 0x800 else "cp437")
-        if raw == want:
-            return info
-    return None
 
 
 def _read_through_ar(resolved: str, limit: int) -> bytes:

@@ -38,19 +38,19 @@ from __future__ import annotations
 
 import hashlib
 import os
-import struct
 import tempfile
 from collections.abc import Callable
 from typing import Any
 
 from .._atomic import publish, temporary_beside
+from .._zip import mark_utf8_names
 from ..errors import UsdiesError
 from ..formats import FORMATS, format_for_path
 from ..formats.ies import inline_tilt
 from .assets import relative_asset, split_package
 from .schema import ensure_registered
 
-__all__ = ["CONTENTS", "PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package", "mark_utf8_names",
+__all__ = ["CONTENTS", "PACKAGE_KEY", "PROFILE_SUFFIXES", "is_baked_package",
            "package"]
 
 CONTENTS = ("renderer", "profiles", "baked")
@@ -209,23 +209,6 @@ def _arc_path(layer: Any, arc: tuple[Any, str, int]) -> str:
     return str(getattr(getattr(layer.GetPrimAtPath(path), name), kind)[i].assetPath)
 
 
-def _set_arc_path(layer: Any, arc: tuple[Any, str, int], path: str) -> None:
-    from pxr import Sdf
-
-    at, field, i = arc
-    if at is None:
-        layer.subLayerPaths[i] = path
-        return
-    name, kind = field.split(".")
-    op = getattr(layer.GetPrimAtPath(at), name)
-    items = list(getattr(op, kind))
-    old = items[i]
-    cls = Sdf.Reference if name == "referenceList" else Sdf.Payload
-    items[i] = cls(path, old.primPath, old.layerOffset) if name == "payloadList" else \
-        cls(path, old.primPath, old.layerOffset, old.customData)
-    setattr(op, kind, items)
-
-
 def _repair_localised(source: str, folder: str, root_name: str) -> None:
     """Mend, in the localised `folder` (UsdUtils.LocalizeAsset's copy of the stage `source`),
     what the localisation loses (usd-core 26.11), by walking the original layers and their
@@ -239,7 +222,7 @@ def _repair_localised(source: str, folder: str, root_name: str) -> None:
       and the input naming one asset) is written once, under one name, and the other name
       points nowhere. Such an arc is pointed at the copy that was written.
     """
-    from pxr import Sdf
+    from pxr import Sdf, UsdUtils
 
     def local(layer_path: str, asset: str) -> str | None:
         """The localised file an asset path in the localised layer names, if written: beside
@@ -310,15 +293,20 @@ def _repair_localised(source: str, folder: str, root_name: str) -> None:
             dirty = True
         if dirty:
             l_layer.Save()
-    mended: dict[str, Any] = {}   # each layer saved once, however many arcs it mends
+    # each layer mended once, however many arcs name the copy that is not there: the same
+    # asset path in one layer names one asset, so USD's own walk over every asset path of
+    # the layer (sublayers, references, payloads) replaces it wherever it is
+    fixes: dict[str, dict[str, str]] = {}
     for identifier, l_arc, l_path in broken:
         copy = copy_of.get(identifier)
         l_layer = Sdf.Layer.FindOrOpen(l_path)
         if copy is None or l_layer is None:
             continue   # no copy of it at all: the check after packaging says so
-        _set_arc_path(l_layer, l_arc, relative_asset(copy, os.path.dirname(l_path)))
-        mended[l_path] = l_layer
-    for l_layer in mended.values():
+        fixes.setdefault(l_path, {})[_arc_path(l_layer, l_arc)] = \
+            relative_asset(copy, os.path.dirname(l_path))
+    for l_path, mapping in fixes.items():
+        l_layer = Sdf.Layer.FindOrOpen(l_path)
+        UsdUtils.ModifyAssetPaths(l_layer, lambda asset, m=mapping: m.get(asset, asset))
         l_layer.Save()
 
 
@@ -557,65 +545,6 @@ def _write_inlined(folder: str, inlined: dict[str, bytes]) -> None:
             if new is not None:
                 with open(path, "wb") as fh:
                     fh.write(new)
-
-
-_EOCD = struct.Struct("<4s4H2LH")       # end of central directory record (22 bytes)
-_CENTRAL = struct.Struct("<4s6H3L5H2L")  # central directory file header (46 bytes)
-_UTF8_FLAG = 1 << 11
-"""General purpose bit 11 (APPNOTE 4.4.4): the entry's name is UTF-8."""
-
-
-def mark_utf8_names(path: str) -> int:
-    """Set the UTF-8 flag of the entries of the zip at `path` whose names are UTF-8 but not
-    ASCII, in their local and central headers, in place; the number of entries marked.
-
-    USD writes a usdz's file names as UTF-8 without the flag (OpenUSD issue 3774), so any
-    other zip reader takes "plan 010 éclairage.usda" for code page 437: an archive tool
-    shows, and extracts, names the layers' asset paths no longer match. USD reads the names'
-    bytes as they are, flag or not. Only the two flag bytes of an entry change (no offset,
-    size or checksum); a zip that is not as USD writes it (no end record where expected, a
-    comment, Zip64) is left as it is."""
-    with open(path, "r+b") as f:
-        f.seek(0, os.SEEK_END)
-        size = f.tell()
-        if size < _EOCD.size:
-            return 0
-        f.seek(size - _EOCD.size)
-        sig, _disk, _cd_disk, _here, entries, cd_size, cd_offset, comment = \
-            _EOCD.unpack(f.read(_EOCD.size))
-        if sig != b"PK\x05\x06" or comment or cd_offset + cd_size > size - _EOCD.size:
-            return 0
-        f.seek(cd_offset)
-        central = f.read(cd_size)
-        marks: list[tuple[int, int, int]] = []   # (central flag offset, local offset, flags)
-        at = 0
-        for _ in range(entries):
-            if at + _CENTRAL.size > len(central):
-                return 0
-            fields = _CENTRAL.unpack_from(central, at)
-            if fields[0] != b"PK\x01\x02":
-                return 0
-            flags, name_len, extra_len, note_len, local = \
-                fields[3], fields[10], fields[11], fields[12], fields[16]
-            name = central[at + _CENTRAL.size:at + _CENTRAL.size + name_len]
-            if not name.isascii() and not flags & _UTF8_FLAG:
-                try:
-                    name.decode("utf-8")
-                except UnicodeDecodeError:
-                    pass   # some other encoding: not ours to name
-                else:
-                    marks.append((cd_offset + at + 8, local, flags | _UTF8_FLAG))
-            at += _CENTRAL.size + name_len + extra_len + note_len
-        for _, local, _ in marks:
-            f.seek(local)
-            if f.read(4) != b"PK\x03\x04":
-                return 0   # (checked before anything is written: nothing changed yet)
-        for central_flags, local, flags in marks:
-            f.seek(local + 6)   # local file header: signature, version needed, then flags
-            f.write(struct.pack("<H", flags))
-            f.seek(central_flags)
-            f.write(struct.pack("<H", flags))
-    return len(marks)
 
 
 def _is_our_package(path: str) -> bool:
