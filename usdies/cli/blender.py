@@ -14,7 +14,7 @@ import argparse
 from typing import TextIO
 
 from ..errors import UsdiesError
-from ._common import Subparsers, fail, size
+from ._common import Subparsers, fail, positive, size
 
 __all__ = ["add_parser", "run"]
 
@@ -35,7 +35,7 @@ def add_parser(subparsers: Subparsers) -> None:
                         "scene-linear; else PNG)")
     p.add_argument("--size", type=size, default=None, metavar="WxH",
                    help="render resolution (default: Blender's, 1920x1080)")
-    p.add_argument("--samples", type=int, default=None, help="Cycles samples per pixel")
+    p.add_argument("--samples", type=positive, default=None, help="Cycles samples per pixel")
     p.add_argument("--exposure", type=float, default=None, metavar="STOPS",
                    help="view exposure of the render and the saved scene (lights are in "
                         "physical units: a street at 20 lux wants about +4)")

@@ -26,7 +26,9 @@ def add_parser(subparsers: Subparsers) -> None:
     fsub = p.add_subparsers(dest="what", required=True)
     fp = fsub.add_parser("template", help="print an OpenJD job template: one task per shard")
     fp.add_argument("--shards", type=positive, default=8, help="the default shard count")
-    fp.add_argument("--target", choices=tuple(TARGETS), default=DEFAULT_TARGET)
+    fp.add_argument("--target", choices=tuple(TARGETS), default=DEFAULT_TARGET,
+                    help=f"the renderers the tasks author the UsdLux inputs for (default "
+                         f"{DEFAULT_TARGET})")
     fp.add_argument("--command", default="usdies",
                     help="the usdies executable on the workers (default: usdies on PATH)")
     fp.set_defaults(run=run)

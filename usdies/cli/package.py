@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from typing import TextIO
 
+from ..errors import UsdiesError
 from ._common import Subparsers, fail
 
 __all__ = ["add_parser", "run"]
@@ -45,7 +46,7 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
         contents = "profiles" if args.with_profiles else \
             "baked" if args.baked_only else "renderer"
         notes = package(args.stage, args.output, contents=contents, overwrite=args.overwrite)
-    except Exception as exc:
+    except UsdiesError as exc:   # (anything else is a bug: its traceback is shown)
         return fail(err, str(exc))
     for note in notes:
         print(f"warning: {args.stage}: {note}", file=err)

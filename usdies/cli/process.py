@@ -71,8 +71,15 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     stages = _stage_list(args, err)
     if stages is None:
         return 2
+    # the report's path refused before anything is processed (nothing written for a run
+    # whose report cannot be written)
+    if args.report and os.path.isdir(args.report):
+        return fail(err, f"--report {args.report}: is a directory; expected a file name")
+    if args.report and any(os.path.realpath(args.report) == os.path.realpath(s)
+                           for s in stages):
+        return fail(err, f"{args.report}: is a layer of an input stage; the report is never "
+                    "written over an input (choose another path)")
     if args.report and not args.overwrite and not _report_is_ours(args.report):
-        # refused before anything is processed
         return fail(err, f"--report {args.report}: a file usdies did not write is there; it is "
                     "never replaced: name another report file, or give --overwrite")
     reports = process(stages, args.output, jobs=args.jobs,

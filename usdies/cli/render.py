@@ -107,6 +107,7 @@ def _stage(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
                        "lx over lit pixels (distances in metres: metersPerUnit applied)"
                        if lux.size else "no lit pixels")
             print(f"{args.stage} -> {base}-lux{ext}: {figures}", file=out)
-    except UsdiesError as exc:
-        return fail(err, f"{args.stage}: {exc}")
+    except UsdiesError as exc:   # (named once: most messages name the stage already)
+        text = str(exc)
+        return fail(err, text if text.startswith(str(args.stage)) else f"{args.stage}: {text}")
     return 0
