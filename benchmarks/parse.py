@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 import usdies
-from usdies.formats import _common
+from usdies.formats import numbers
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT = ROOT.parent / "shared" / "photometry"
@@ -232,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
                          "installed (auto: fastnumbers where it is)")
     args = ap.parse_args(argv)
     if args.converter == "numpy":
-        _common._try_array = None
+        numbers.use_converter("numpy")
     paths = sorted(p for p in args.corpus.glob("*/*/*") if p.is_file()
                    and p.name != "MANIFEST.tsv")
     if not paths:
@@ -286,7 +286,7 @@ def main(argv: list[str] | None = None) -> int:
         "bytes": nbytes,
         "passes": args.passes,
         "peer": PEER if peer is not None else None,
-        "converter": _common.converter(),
+        "converter": numbers.converter(),
         "usdies_ms_per_pass": round(total * 1e3, 3),
         "tokenize_ms_per_pass": round(sum(c.median("floor_split") for c in cases) * 1e3, 3),
         "usdies_us_per_file": overall["usdies_us"],
@@ -307,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(f"{len(cases)} files ({nbytes / 1e6:.2f} MB), {failed} broken skipped, {args.passes} "
           f"passes; peer: {PEER if peer is not None else 'not installed'}; converter: "
-          f"{_common.converter()}")
+          f"{numbers.converter()}")
     print(f"{'class':<20}{'files':>6}{'usdies':>10}{'floor':>10}{'ratio':>7}{'mixed':>7}"
           f"{'path':>10}{'peer':>10}{'ratio':>7}   (microseconds per file)")
     for name, row in [*classes.items(), *by_format.items(), ("overall", overall)]:

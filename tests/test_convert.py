@@ -1,5 +1,5 @@
 """The converter of numbers: fastnumbers where it is installed, numpy otherwise, and the same
-values, refusals and errors whichever converts (usdies.formats._common.convert).
+values, refusals and errors whichever converts (usdies.formats.numbers.convert).
 
 fastnumbers (fast_float in C) converts a file's numbers 1.7 to 2 times as fast as numpy,
 which is what brings reading the corpus within its floor (benchmarks/parse.py). These tests
@@ -11,6 +11,7 @@ diagnostics, or the error) must not depend on the converter.
 from __future__ import annotations
 
 import random
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import usdies
-from usdies.formats import _common
+from usdies.formats import numbers
 
 EDGE_TOKENS = [
     b"0", b"-0", b"+0", b"0.0", b"-0.0", b"00001", b"1.", b".5", b"+.5", b"-.5", b"1.e5",
@@ -47,7 +48,7 @@ def numpy_convert(tokens: list[bytes]) -> np.ndarray | type[ValueError]:
 
 def ours(tokens: list[bytes]) -> np.ndarray | type[ValueError]:
     try:
-        return _common.convert(tokens)
+        return numbers.convert(tokens)
     except ValueError:
         return ValueError
 
@@ -65,18 +66,22 @@ def same(a: np.ndarray | type[ValueError], b: np.ndarray | type[ValueError]) -> 
 
 
 @pytest.fixture
-def numpy_only(monkeypatch: pytest.MonkeyPatch) -> None:
+def numpy_only() -> Iterator[None]:
     """Every conversion by numpy, as where fastnumbers is not installed."""
-    monkeypatch.setattr(_common, "_try_array", None)
+    numbers.use_converter("numpy")
+    try:
+        yield
+    finally:
+        numbers.use_converter("auto")
 
 
 def test_fastnumbers_is_the_converter_here() -> None:
     # a declared dependency: without it the reader still reads, at numpy's speed
-    assert _common.converter().startswith("fastnumbers ")
+    assert numbers.converter().startswith("fastnumbers ")
 
 
 def test_numpy_only_is_numpy(numpy_only: None) -> None:
-    assert _common.converter() == "numpy"
+    assert numbers.converter() == "numpy"
     assert same(ours([b"1.5", b"-0"]), np.array([1.5, -0.0]))
 
 
@@ -87,7 +92,7 @@ def test_edge_token_converts_as_numpy_converts_it(token: bytes) -> None:
 
 
 def test_empty_list() -> None:
-    out = _common.convert([])
+    out = numbers.convert([])
     assert isinstance(out, np.ndarray) and out.dtype == np.float64 and out.size == 0
 
 
@@ -130,17 +135,19 @@ def outcome(data: bytes, fmt: str | None, strict: bool = False) -> tuple[object,
             p.symmetry, p.units, p.diagnostics)
 
 
-def both_ways(monkeypatch: pytest.MonkeyPatch, data: bytes, fmt: str | None,
+def both_ways(data: bytes, fmt: str | None,
               strict: bool = False) -> tuple[tuple[object, ...], tuple[object, ...]]:
     fast = outcome(data, fmt, strict)
-    with monkeypatch.context() as m:
-        m.setattr(_common, "_try_array", None)
+    numbers.use_converter("numpy")
+    try:
         slow = outcome(data, fmt, strict)
+    finally:
+        numbers.use_converter("auto")
     return fast, slow
 
 
 def test_every_corpus_file_reads_the_same_with_either_converter(
-        corpus: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+        corpus: Path) -> None:
     from corpus import corpus_files
 
     files = corpus_files()
@@ -148,14 +155,13 @@ def test_every_corpus_file_reads_the_same_with_either_converter(
     profiles = 0
     for path in files:
         fmt = "ies" if path.suffix.lower() == ".ies" else "eulumdat"
-        fast, slow = both_ways(monkeypatch, path.read_bytes(), fmt)
+        fast, slow = both_ways(path.read_bytes(), fmt)
         assert fast == slow, path
         profiles += fast[0] == "profile"
     assert profiles > 250
 
 
-def test_large_tables_read_the_same_with_either_converter(
-        monkeypatch: pytest.MonkeyPatch) -> None:
+def test_large_tables_read_the_same_with_either_converter() -> None:
     """Numeric data over 256 KiB goes by blocks (fastnumbers: split and converted; numpy:
     np.fromstring where a block is all finite numbers): the same table either way, and the
     same error for a bad token in a late block."""
@@ -163,17 +169,17 @@ def test_large_tables_read_the_same_with_either_converter(
 
     data, _, _, _ = ies_grid(2000, 60, wide=True)
     assert len(data) > 1 << 19
-    fast, slow = both_ways(monkeypatch, data, "ies")
+    fast, slow = both_ways(data, "ies")
     assert fast == slow and fast[0] == "profile"
     for bad in (b"12x5", b"nan", b"1e400", b"nan(2)"):
         k = data.rfind(b" ", 0, len(data) - 5000)   # a value in the last block
         broken = data[:k + 1] + bad + data[data.index(b" ", k + 1):]
-        fast, slow = both_ways(monkeypatch, broken, "ies")
+        fast, slow = both_ways(broken, "ies")
         assert fast == slow and fast[0] == "error", bad
 
 
 def test_fuzzed_files_read_the_same_with_either_converter(
-        corpus: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+        corpus: Path) -> None:
     """Mutated corpus files (benchmarks/fuzzing.py: NaN, infinity, subnormals, bit flips,
     wrong separators, stray tokens...): the same profile or the same error either way."""
     import fuzzing
@@ -184,7 +190,7 @@ def test_fuzzed_files_read_the_same_with_either_converter(
     errors = 0
     for index in rng.sample(range(100_000), 600):
         case = fuzzing.make_input(5, index, files, contents, corpus.parent, bake_every=0)
-        fast, slow = both_ways(monkeypatch, case.data, case.format, case.strict)
+        fast, slow = both_ways(case.data, case.format, case.strict)
         assert fast == slow, (index, case.kind)
         errors += fast[0] == "error"
     assert 0 < errors < 600

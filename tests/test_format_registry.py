@@ -393,7 +393,7 @@ def test_the_models_quick_init_takes_what_the_dataclass_init_takes() -> None:
     import dataclasses
     import inspect
 
-    from usdies.formats._common import Source
+    from usdies.formats.source import Source
     from usdies.profile import EulumdatHeader, LuminousOpening, Multipliers, Tilt
 
     classes = [usdies.PhotometricProfile, usdies.Diagnostic, usdies.LampSet, LuminousOpening,

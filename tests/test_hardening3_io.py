@@ -116,7 +116,7 @@ def test_a_symlink_to_a_fifo_swapped_in_after_the_stat_never_blocks_a_read(
         tmp_path: Path) -> None:
     """The reader looked with stat, then opened: a symlink to a FIFO put over the file in
     between blocked the open for good (no writer ever comes)."""
-    from usdies.formats._common import load_source
+    from usdies.formats.source import load_source
 
     spot, fifo = tmp_path / "spot.ies", tmp_path / "pipe"
     spot.write_bytes(b"a profile")

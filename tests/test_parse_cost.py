@@ -19,7 +19,7 @@ from ies_text import ies_grid, ies_text, ldt_grid, ldt_text
 from scaling import python_lines, time_ratio
 
 import usdies
-from usdies.formats._common import MAX_ANGLES, MAX_FILE_BYTES, MAX_VALUES
+from usdies.formats.limits import MAX_ANGLES, MAX_FILE_BYTES, MAX_VALUES
 
 MEMORY_PER_VALUE = 16
 """Bytes of memory a read may take per candela value at a corner of the limits, on top of
@@ -140,7 +140,7 @@ def test_a_file_that_grows_while_read_is_read_whole_up_to_the_limit(tmp_path: Pa
     # larger than stat said (appended to meanwhile) is read whole
     import os
 
-    from usdies.formats import _common
+    from usdies.formats import source
 
     path = tmp_path / "grows.ies"
     text = ies_text(trailer="")
@@ -153,7 +153,7 @@ def test_a_file_that_grows_while_read_is_read_whole_up_to_the_limit(tmp_path: Pa
             return os.stat_result((st.st_mode, *st[1:6], st.st_size - 20, *st[7:]))
         return st
 
-    monkeypatch.setattr(_common.os, "stat", stale_stat)
+    monkeypatch.setattr(source.os, "stat", stale_stat)
     p = usdies.read_profile(path)
     assert p.candela.tolist() == [[100.0, 101.0, 102.0]] and not p.diagnostics
 
@@ -175,7 +175,7 @@ def test_a_header_of_a_million_odd_lines_costs_lines_not_diagnostics() -> None:
     first 100 and says more follow, counts lines in one pass, and grows linearly."""
     import io
 
-    from usdies.formats._common import MAX_DIAGNOSTICS_PER_CODE
+    from usdies.formats.limits import MAX_DIAGNOSTICS_PER_CODE
 
     head, sep, rest = ies_text().encode().partition(b"TILT=NONE")
 

@@ -194,22 +194,27 @@ def test_trailing_values_after_large_data_are_counted_and_located() -> None:
        plain=st.booleans())
 def test_the_quick_candela_path_is_finish_candela_where_it_speaks_for_it(
         values: list[float], scale: float, plain: bool) -> None:
-    """quick_candela gives what finish_candela gives, or None: never another table. (`plain`
-    is the caller's promise that no value is subnormal: kept here by flushing them.)"""
+    """scaled_if_clean gives what finish_candela's checks give, or None: never another table.
+    (`plain` is the caller's promise that no value is subnormal: kept here by flushing
+    them.)"""
     from usdies.errors import UsdiesError
-    from usdies.formats import _common as C
+    from usdies.formats.candela import CandelaWords, RawCandela, finish_candela, scaled_if_clean
+    from usdies.formats.checks import SMALLEST_NORMAL
+    from usdies.formats.report import Reporter
+    from usdies.formats.tokens import BLANKS, Tokens
 
     raw = np.array(values)
     if plain:
-        raw[np.abs(raw) < C.SMALLEST_NORMAL] = 0.0
+        raw[np.abs(raw) < SMALLEST_NORMAL] = 0.0
     bounds = (float(raw.min()), float(raw.max()))
-    quick = C.quick_candela(raw.copy(), scale, bounds, plain)
-    rep = C.Reporter(b"1", None, False)
+    quick = scaled_if_clean(raw.copy(), scale, bounds, plain)
+    rep = Reporter(b"1", None, False)
     table = raw.copy()
-    try:
-        slow = C.finish_candela(rep, table.copy(), table, scale, C.CandelaWords(
-            "candela value ", "", "candela"), token=lambda k: b"1", offset_of=lambda k: 0,
-            scale_name=lambda: "scale", overflow=lambda: "overflow", bounds=bounds, plain=plain)
+    words = CandelaWords("candela value ", "", "candela", "scale", "overflow")
+    try:   # bounds that let nothing through untouched: every check runs
+        slow = finish_candela(rep, RawCandela(
+            table.copy(), table, scale, (-np.inf, np.inf), plain, words, (),
+            Tokens(b"1", 0, BLANKS, b" "), 0))
     except UsdiesError:
         assert quick is None
         return
@@ -219,19 +224,19 @@ def test_the_quick_candela_path_is_finish_candela_where_it_speaks_for_it(
 
 
 def test_the_quick_candela_path_takes_the_common_case_and_leaves_the_rest() -> None:
-    from usdies.formats import _common as C
+    from usdies.formats.candela import scaled_if_clean
 
     t = np.array([[0.0, 10.0, 250.5]])
-    assert C.quick_candela(t, 2.0, (0.0, 250.5), True) is t and t.tolist() == [[0, 20, 501]]
+    assert scaled_if_clean(t, 2.0, (0.0, 250.5), True) is t and t.tolist() == [[0, 20, 501]]
     for args in [(-1.0, 250.5, True),      # a negative value: finish_candela's note
                  (0.0, 250.5, False),      # perhaps subnormal: finish_candela looks
                  (0.0, 1e15, True)]:       # above the limit once scaled
-        assert C.quick_candela(np.array([[0.0, 1.0]]), 2.0, args[:2], args[2]) is None
-    assert C.quick_candela(np.array([[0.0, 1.0]]), 1e-9, (0.0, 1.0), True) is None
+        assert scaled_if_clean(np.array([[0.0, 1.0]]), 2.0, args[:2], args[2]) is None
+    assert scaled_if_clean(np.array([[0.0, 1.0]]), 1e-9, (0.0, 1.0), True) is None
     frozen = np.array([[1.0, 2.0]])
     frozen.setflags(write=False)
-    assert C.quick_candela(frozen, 2.0, (1.0, 2.0), True) is None
-    assert C.quick_candela(frozen, 1.0, (1.0, 2.0), True) is frozen
+    assert scaled_if_clean(frozen, 2.0, (1.0, 2.0), True) is None
+    assert scaled_if_clean(frozen, 1.0, (1.0, 2.0), True) is frozen
 
 
 _ANGLE = st.one_of(st.floats(-400, 400), st.sampled_from(
@@ -249,7 +254,7 @@ def test_the_angle_pair_check_is_two_angle_checks(first: list[float], second: li
                                                   sort: bool) -> None:
     """angle_pair_ok on two sets listed one after the other says what angles_ok says of each
     (whatever the step from the last of the first set to the first of the second)."""
-    from usdies.formats import _common as C
+    from usdies.formats import checks as C
 
     if sort:  # mostly valid sets, so that the True side is exercised as well
         first, second = sorted(first), sorted(second)
@@ -261,7 +266,7 @@ def test_the_angle_pair_check_is_two_angle_checks(first: list[float], second: li
 
 
 def test_the_angle_pair_check_ignores_the_step_between_the_sets() -> None:
-    from usdies.formats import _common as C
+    from usdies.formats import checks as C
 
     v = np.array([0.0, 45.0, 90.0, 0.0, 90.0])  # vertical 0..90, then horizontal 0, 90
     assert C.angle_pair_ok(v, 3, 2, (0.0, 180.0), (0.0, 360.0))
@@ -280,7 +285,7 @@ def test_angles_that_are_not_finite_fail_the_angle_check_without_a_warning(
         inside: list[float]) -> None:
     import warnings
 
-    from usdies.formats import _common as C
+    from usdies.formats import checks as C
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -23,9 +23,10 @@ from dataclasses import dataclass
 
 from ..errors import FormatError, ParseError
 from ..profile import PhotometricProfile, Severity
-from ._common import Reporter, Source, SourceLike, load_source
 from .eulumdat import read_eulumdat, sniff_eulumdat, write_ldt
 from .ies import read_ies, sniff_ies, write_ies
+from .report import Reporter
+from .source import Source, SourceLike, load_source
 
 __all__ = [
     "FORMATS",

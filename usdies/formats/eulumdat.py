@@ -8,6 +8,10 @@ separates values).
 Intensities are stored in cd/klm and converted here to candela with the total flux of the
 lamps: ``cd = value x flux / 1000 x conversion factor``. Only the planes the symmetry indicator
 requires are stored (see :class:`usdies.profile.Symmetry`).
+
+Over 600 lines because a format is one module (its sniffer, reader and writer); what every
+format shares is in the modules beside it (source, text, report, tokens, numbers, checks,
+candela).
 """
 
 from __future__ import annotations
@@ -36,39 +40,37 @@ from ..profile import (
     luminous_opening,
     readonly,
 )
-from ._common import (
+from .candela import CandelaWords, RawCandela, finish_candela
+from .checks import (
     ANGLE_EPS,
-    BLANKS,
-    MAX_ANGLES,
-    MAX_LINE_CHARS,
-    MAX_VALUES,
-    CandelaWords,
-    NotANumber,
-    Reporter,
-    Source,
-    Tokens,
-    TooFewTokens,
     angle_pair_ok,
     check_angles,
     check_finite,
-    decode_line,
-    describe_token,
-    empty_message,
-    finish_candela,
-    load_source,
-    normalise,
-    nth_token,
     plain_numbers,
-    quick_candela,
     reduce_max,
     reduce_min,
-    token_at,
 )
+from .limits import MAX_ANGLES, MAX_LINE_CHARS, MAX_VALUES
+from .report import Reporter
+from .source import Source, load_source
+from .text import decode_line, empty_message, normalise
+from .tokens import BLANKS, NotANumber, Tokens, TooFewTokens, describe_token, nth_token, token_at
 
 __all__ = ["read_eulumdat", "sniff_eulumdat", "write_ldt"]
 
 _MAX_LAMP_SETS = 20
-_WORDS = CandelaWords(value="intensity", unit=" cd/klm", noun="intensity")
+_OVERFLOW = ("the first lamp set's flux {0:g} lm (line 29) / 1000 x the conversion factor {1:g} "
+             "overflows")
+_WORDS = CandelaWords(
+    value="intensity", unit=" cd/klm", noun="intensity",
+    scale="the first lamp set's flux {0:g} lm (line 29) / 1000 x the conversion factor {1:g} "
+          "(line {2})", overflow=_OVERFLOW)
+_WORDS_NO_SETS = CandelaWords(
+    value="intensity", unit=" cd/klm", noun="intensity",
+    scale="1000 lm (no lamp sets) / 1000 x the conversion factor {1:g} (line {2})",
+    overflow=_OVERFLOW)
+"""How messages name the intensities and their scale, of the terms (flux, lumens; conversion
+factor; its line): a file without lamp sets has its values read as cd/klm of 1000 lm."""
 
 
 def sniff_eulumdat(head: bytes) -> bool:
@@ -372,7 +374,7 @@ class _Reader:
         gamma = values[mc:mc + ng]
         raw_cd = values[mc + ng:]
         # bounds of every number read, the angles' too: finite bounds say that all of them
-        # are finite, and they bound the candela values (for quick_candela)
+        # are finite, and they bound the candela values (for finish_candela)
         lo, hi = float(reduce_min(values)), float(reduce_max(values))
         # finite, increasing angles in range: none of the checks below would speak
         fast = math.isfinite(lo) and math.isfinite(hi) and angle_pair_ok(
@@ -392,19 +394,10 @@ class _Reader:
         flux_scale = flux / 1000.0
         scale = flux_scale * factor
 
-        def scale_name() -> str:
-            what = (f"the first lamp set's flux {flux:g} lm (line 29) / 1000" if h.sets
-                    else "1000 lm (no lamp sets) / 1000")
-            return f"{what} x the conversion factor {factor:g} (line {h.conv_line})"
-
-        plain = plain_numbers(self.data, start)
-        quick = quick_candela(table, scale, (lo, hi), plain)
-        cand = quick if quick is not None else finish_candela(
-            rep, raw_cd, table, scale, _WORDS, token=lambda k: token(mc + ng + k),
-            offset_of=lambda k: offset_of(mc + ng + k), scale_name=scale_name,
-            overflow=lambda: f"the first lamp set's flux {flux:g} lm (line 29) / 1000 x the "
-                             f"conversion factor {factor:g} overflows",
-            overflow_line=h.conv_line, plain=plain)
+        cand = finish_candela(rep, RawCandela(
+            raw_cd, table, scale, (lo, hi), plain_numbers(self.data, start),
+            _WORDS if h.sets else _WORDS_NO_SETS, (flux, factor, h.conv_line), toks, mc + ng,
+            scale_line=h.conv_line))
         first = h.sets[0] if h.sets else None
         # A negative lamp count marks absolute photometry: the flux is then the luminaire's.
         absolute = first is not None and first.count < 0

@@ -8,6 +8,10 @@ them, integers written as ``3.0``, trailing tokens, and any line ending and 8-bi
 The candela scale is multiplier x ballast factor, times the ballast-lamp photometric factor only
 for files older than LM-63-1995 (whose 12th number means something else: "future use" in 1995
 and 2002, the file generation type in 2019, which is recorded and never multiplied).
+
+Over 600 lines because a format is one module (its sniffer, reader, TILT lookups and writer);
+what every format shares is in the modules beside it (source, text, report, tokens, numbers,
+checks, candela).
 """
 
 from __future__ import annotations
@@ -36,35 +40,27 @@ from ..profile import (
     luminous_opening,
     readonly,
 )
-from ._common import (
-    BLANKS,
-    MAX_ANGLES,
-    MAX_CANDELA,
-    MAX_LINE_CHARS,
-    MAX_VALUES,
-    CandelaWords,
-    NotANumber,
-    Reporter,
-    Source,
-    Tokens,
-    TooFewTokens,
+from .candela import CandelaWords, RawCandela, finish_candela
+from .checks import (
     angle_pair_ok,
     check_angles,
     check_finite,
-    decode_line,
-    describe_token,
-    empty_message,
-    finish_candela,
-    first_non_number,
-    load_source,
-    normalise,
-    nth_token,
     plain_numbers,
-    quick_candela,
-    read_beside,
-    real_path,
     reduce_max,
     reduce_min,
+)
+from .limits import MAX_ANGLES, MAX_CANDELA, MAX_LINE_CHARS, MAX_VALUES
+from .numbers import first_non_number
+from .report import Reporter
+from .source import Source, load_source, read_beside, real_path
+from .text import decode_line, empty_message, normalise
+from .tokens import (
+    BLANKS,
+    NotANumber,
+    Tokens,
+    TooFewTokens,
+    describe_token,
+    nth_token,
     token_at,
 )
 
@@ -92,7 +88,16 @@ _ANGLE_RANGES = {
     PhotometricType.A: ((-90.0, 90.0), (-90.0, 90.0)),
 }
 """(vertical, horizontal) angle ranges, degrees, by photometric type."""
-_WORDS = CandelaWords(value="candela value", unit="", noun="candela")
+_WORDS = CandelaWords(
+    value="candela value", unit="", noun="candela", scale="candela scale {0:g}",
+    overflow=f"candela scale (multiplier x ballast factor) is {{0:g}}: more than the limit of "
+             f"{MAX_CANDELA:g} cd once applied")
+_WORDS_BEFORE_1995 = CandelaWords(
+    value="candela value", unit="", noun="candela", scale="candela scale {0:g}",
+    overflow=f"candela scale (multiplier x ballast factor x ballast-lamp factor) is {{0:g}}: "
+             f"more than the limit of {MAX_CANDELA:g} cd once applied")
+"""How messages name the candela values and their scale: LM-63-1986 and 1991 multiply the
+ballast-lamp photometric factor into it too."""
 
 
 def sniff_ies(head: bytes) -> bool:
@@ -423,7 +428,7 @@ class _Reader:
         raw_cd = values[nv + nh:]
         cand = raw_cd.reshape(nh, nv)
         # bounds of every number read, the angles' too: finite bounds say that all of them
-        # are finite, and they bound the candela values (for quick_candela)
+        # are finite, and they bound the candela values (for finish_candela)
         lo, hi = float(reduce_min(values)), float(reduce_max(values))
         v_range, h_range = _ANGLE_RANGES[ptype]
         # finite, increasing angles in range: then none of the checks below would speak
@@ -454,17 +459,10 @@ class _Reader:
         old = version in ("LM-63-1986", "LM-63-1991")
         blp = third if old else None
         scale = multiplier * ballast * (third if old else 1.0)
-        plain = plain_numbers(data, start)
-        quick = quick_candela(cand, scale, (lo, hi), tilt is None and plain)
-        cand = quick if quick is not None else finish_candela(
-            rep, raw_cd, cand, scale, _WORDS, token=lambda k: self._token(first + k),
-            offset_of=lambda k: self._offset(first + k),
-            scale_name=lambda: f"candela scale {scale:g}",
-            overflow=lambda: f"candela scale (multiplier x ballast factor"
-                             f"{' x ballast-lamp factor' if old else ''}) is {scale:g}: more "
-                             f"than the limit of {MAX_CANDELA:g} cd once applied",
-            overflow_offset=lambda: self._offset(idx - 11), tilt=tilt,
-            tilt_offset=self.start - 1, plain=plain)
+        cand = finish_candela(rep, RawCandela(
+            raw_cd, cand, scale, (lo, hi), plain_numbers(data, start),
+            _WORDS_BEFORE_1995 if old else _WORDS, (scale,), toks, first, scale_at=idx - 11,
+            tilt=tilt, tilt_at=self.start - 1))
         if scale <= 0:
             rep.note("bad-multiplier", Severity.ERROR,
                      f"candela scale (multiplier x ballast factor) is {scale:g}; expected > 0",

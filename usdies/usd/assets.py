@@ -87,7 +87,8 @@ def tilt_file_name(data: bytes, resolved: str) -> str | None:
     normalised bytes that starts with ``TILT=``, as the IES reader finds it (a file whose
     reader stops before it, at numeric data, only costs a key that names a companion it does
     not use)."""
-    from ..formats._common import Source, decode_line, normalise
+    from ..formats.source import Source
+    from ..formats.text import decode_line, normalise
 
     if split_package(resolved)[1] is not None or _is_uri(resolved):
         return None
@@ -113,8 +114,8 @@ def tilt_companion(data: bytes, resolved: str) -> bytes | None:
     Raises:
         UsdiesError: the companion changed as it was looked up (a symlink swapped over it:
             Python 3.11's realpath then raises EINVAL)."""
-    from ..formats._common import read_beside
     from ..formats.ies import tilt_file
+    from ..formats.source import read_beside
 
     name = tilt_file_name(data, resolved)
     if name is None:
@@ -158,7 +159,8 @@ def read_asset(resolved: str, roots: tuple[str, ...] | None = None) -> bytes:
         UsdiesError: naming the file and what is wrong; a file outside the roots is only
             said to be outside (not what or how large it is).
     """
-    from ..formats._common import MAX_FILE_BYTES, opened_path
+    from ..formats.limits import MAX_FILE_BYTES
+    from ..formats.source import opened_path
 
     on_disk, inner = split_package(resolved)
     if _is_uri(on_disk):
@@ -263,7 +265,7 @@ def _inside(path: str, roots: tuple[str, ...]) -> bool:
     Raises:
         UsdiesError: `path` kept changing as it was resolved (see
             :func:`usdies.formats._common.real_path`)."""
-    from ..formats._common import real_path
+    from ..formats.source import real_path
 
     real = real_path(path)
     return any(os.path.commonpath([real, r]) == r for r in roots)

@@ -181,8 +181,8 @@ def save_run_record(report: StageReport, settings: dict[str, Any], outdir: str, 
                  ) -> None:
     """Keep what this clean run depended on and wrote (see :mod:`.state`); a record that
     cannot be written only costs the next run its shortcut."""
-    from ..formats._common import real_path
     from ..formats.ies import tilt_file
+    from ..formats.source import real_path
     from .assets import split_package
     from .controls import LightError
     from .instances import is_search_path
