@@ -14,7 +14,15 @@ from __future__ import annotations
 
 from ._version import __version__
 from .bake import BakeChoice, BakeResult, bake_profile, choose_bake
-from .errors import FormatError, LimitError, ParseError, UsdiesError, WriteError
+from .errors import (
+    FormatError,
+    FormatPluginError,
+    FormatPluginWarning,
+    LimitError,
+    ParseError,
+    UsdiesError,
+    WriteError,
+)
 from .formats import (
     FORMATS,
     format_for_path,
@@ -80,6 +88,8 @@ __all__ = [
     "EulumdatHeader",
     "FluxResult",
     "FormatError",
+    "FormatPluginError",
+    "FormatPluginWarning",
     "LampSet",
     "LengthUnit",
     "LimitError",

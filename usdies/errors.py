@@ -2,7 +2,9 @@
 
 Every error usdies raises on purpose is a :class:`UsdiesError`, so a pipeline can catch one class
 and carry on with the next light or stage. Errors about a file name the file, and where a position
-is known, the line and column, followed by what was expected.
+is known, the line and column, followed by what was expected. One warning class stands beside
+them: :class:`FormatPluginWarning`, for a format plugin that cannot be loaded (every other
+format still reads).
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ import os
 
 __all__ = [
     "FormatError",
+    "FormatPluginError",
+    "FormatPluginWarning",
     "LimitError",
     "MissingDependencyError",
     "ParseError",
@@ -48,6 +52,20 @@ class FormatError(UsdiesError):
         self.path = None if path is None else os.fspath(path)
         self.message = message
         super().__init__(f"{self.path}: {message}" if self.path else message)
+
+
+class FormatPluginError(UsdiesError):
+    """A format that a plugin registered (see docs/adding-a-format.md) failed where usdies'
+    own formats cannot: its reader or writer raised something other than a
+    :class:`UsdiesError`. The message names the format, the plugin and the file; the
+    plugin's exception is the ``__cause__``."""
+
+
+class FormatPluginWarning(UserWarning):
+    """A format plugin (an entry point of the ``usdies.formats`` group) could not be loaded,
+    or one of its sniffers raised: the message names the plugin and what went wrong; its
+    formats are left out (or its sniffer treated as not recognising the file) and every other
+    format reads as ever."""
 
 
 class ParseError(UsdiesError):

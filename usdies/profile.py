@@ -522,8 +522,14 @@ def make_profile(
     opening: tuple[float, float, float] = (0.0, 0.0, 0.0),
     keywords: tuple[tuple[str, str], ...] = (),
     tilt: Tilt | None = None,
+    format: str = "table",
+    version: str = "table",
+    source_path: str | None = None,
+    content: bytes = b"",
+    diagnostics: tuple[Diagnostic, ...] = (),
 ) -> PhotometricProfile:
-    """A profile from a table of candela, for analytic and designed distributions.
+    """A profile from a table of candela, for analytic and designed distributions, and for
+    the readers of simple formats (docs/adding-a-format.md).
 
     Args:
         vertical_angles: degrees, increasing.
@@ -531,6 +537,14 @@ def make_profile(
         candela: candela, shape (len(horizontal_angles), len(vertical_angles)), >= 0.
         lumens_per_lamp: rated lamp lumens; None for absolute photometry.
         opening: signed width, length, height in metres (LM-63-2019 table 1 encoding).
+        format: the profile's :attr:`~PhotometricProfile.format`: ``"table"``, or a reader's
+            format name; `version` likewise.
+        source_path: the path it was read from, if any; `content` the file's bytes (its
+            sha256 is then theirs); `diagnostics` what its reader recovered from.
+
+    Raises:
+        ValueError: angles that do not increase, or candela that are not finite and >= 0 (a
+            reader checks its data first, to name the line).
     """
     v = np.array(vertical_angles, dtype=np.float64).reshape(-1)
     h = np.array(horizontal_angles, dtype=np.float64).reshape(-1)
@@ -540,11 +554,11 @@ def make_profile(
     if not (np.all(np.isfinite(c)) and np.all(c >= 0)):
         raise ValueError("candela must be finite and >= 0")
     return PhotometricProfile(
-        format="table", version="table", photometric_type=photometric_type,
+        format=format, version=version, photometric_type=photometric_type,
         vertical_angles=readonly(v), horizontal_angles=readonly(h), candela=readonly(c),
         symmetry=horizontal_symmetry(h, photometric_type), units=LengthUnit.METERS,
         opening=luminous_opening(*opening), lamp_count=lamp_count,
         lumens_per_lamp=lumens_per_lamp,
         multipliers=Multipliers(1.0, 1.0, None, None, None, 1.0, 1.0),
         input_watts=input_watts, tilt=tilt, keywords=keywords, labels=(), eulumdat=None,
-        source_path=None, diagnostics=())
+        source_path=source_path, diagnostics=tuple(diagnostics), content=bytes(content))

@@ -51,12 +51,13 @@ from .checks import (
     reduce_min,
 )
 from .limits import MAX_ANGLES, MAX_LINE_CHARS, MAX_VALUES
+from .registry import Format, register_format
 from .report import Reporter
 from .source import Source, load_source
 from .text import decode_line, empty_message, normalise
 from .tokens import BLANKS, NotANumber, Tokens, TooFewTokens, describe_token, nth_token, token_at
 
-__all__ = ["read_eulumdat", "sniff_eulumdat", "write_ldt"]
+__all__ = ["FORMAT", "read_eulumdat", "sniff_eulumdat", "write_ldt"]
 
 _MAX_LAMP_SETS = 20
 _OVERFLOW = ("the first lamp set's flux {0:g} lm (line 29) / 1000 x the conversion factor {1:g} "
@@ -812,3 +813,9 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
     from .._atomic import atomic_write_bytes
 
     atomic_write_bytes(os.fspath(path), ("\r\n".join(lines) + "\r\n").encode("utf-8"))
+
+
+FORMAT = register_format(Format(
+    name="eulumdat", title="EULUMDAT", description="EULUMDAT", suffixes=(".ldt", ".eul"),
+    sniff=sniff_eulumdat, read=read_eulumdat, write=write_ldt))
+"""EULUMDAT in the format registry (registered as this module is imported)."""

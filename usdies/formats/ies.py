@@ -51,6 +51,7 @@ from .checks import (
 )
 from .limits import MAX_ANGLES, MAX_CANDELA, MAX_LINE_CHARS, MAX_VALUES
 from .numbers import first_non_number
+from .registry import Format, register_format
 from .report import Reporter
 from .source import Source, load_source, read_beside, real_path
 from .text import decode_line, empty_message, normalise
@@ -64,7 +65,7 @@ from .tokens import (
     token_at,
 )
 
-__all__ = ["inline_tilt", "read_ies", "sniff_ies", "write_ies"]
+__all__ = ["FORMAT", "inline_tilt", "read_ies", "sniff_ies", "write_ies"]
 
 _VERSION_RE = re.compile(
     r"^\s*(?:IESNA|IES)\s*(?::\s*(?:LM-?63-?)?\s*(\d{2,4})?|(\d{2,4}))?", re.IGNORECASE)
@@ -830,3 +831,8 @@ def write_ies(profile: PhotometricProfile, path: str | os.PathLike[str], *,
 
     atomic_write_bytes(os.fspath(path), ("\r\n".join(lines) + "\r\n").encode("utf-8"))
 
+
+FORMAT = register_format(Format(
+    name="ies", title="IES LM-63", description="IES LM-63 (1986, 1991, 1995, 2002, 2019)",
+    suffixes=(".ies",), sniff=sniff_ies, read=read_ies, write=write_ies))
+"""IES LM-63 in the format registry (registered as this module is imported)."""
