@@ -81,13 +81,12 @@ def numeric_section(data: bytes, profile: usdies.PhotometricProfile) -> tuple[in
         if profile.tilt is not None and profile.tilt.source == "include":
             n += 2 + 2 * profile.tilt.angles.size
         token, comma = IES_TOKEN, b" "
-    else:
-        e = profile.eulumdat
-        assert e is not None
+    else:   # the lines after the 26 fixed ones and the lamp sets; Mc, Ng on lines 4 and 6
         start = 0
-        for _ in range(26 + 6 * len(e.lamp_sets)):
+        for _ in range(26 + 6 * len(profile.luminaire.lamp_sets)):
             start = data.find(b"\n", start) + 1
-        n = 10 + e.c_plane_count + e.gamma_count + profile.candela.size
+        mc, ng = (int(float(line.replace(b",", b"."))) for line in data.splitlines()[3:6:2])
+        n = 10 + mc + ng + profile.candela.size
         token, comma = LDT_TOKEN, b"."
     end = start
     for i, m in enumerate(token.finditer(data, start)):

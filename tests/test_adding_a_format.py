@@ -92,7 +92,12 @@ def studio(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
 
 def test_the_page_walks_through_the_sample_the_module_and_the_entry_point() -> None:
     assert [lang for lang, _ in blocks()] == ["text", "python", "python", "toml"]
-    assert block("text").splitlines()[1] == "gamma,candela"
+    assert "gamma,candela" in block("text").splitlines()
+
+
+def line_of(text: str, line: str) -> int:
+    """The 1-based number of `line` in `text`."""
+    return text.splitlines().index(line) + 1
 
 
 def test_the_pages_usage_runs_and_prints_the_analytic_figures(
@@ -133,18 +138,34 @@ def test_the_pages_reader_names_the_line_and_records_what_it_recovers(studio: Pa
     import studio_formats.gamma_csv  # noqa: F401
 
     good = block("text")
-    with pytest.raises(ParseError, match=r"<data>:5: expected gamma,candela, found '60;1200'"):
+    with pytest.raises(ParseError, match=f"<data>:{line_of(good, '60,1200')}: expected "
+                                         "gamma,candela, found '60;1200'"):
         usdies.read_profile(good.replace("60,1200", "60;1200").encode(), format="gamma-csv")
     negative = good.replace("150,300", "150,-3").encode()
     p = usdies.read_profile(negative, format="gamma-csv")
     (d,) = p.diagnostics
-    assert (d.code, d.severity, d.line) == ("negative-candela", Severity.ERROR, 8)
+    assert (d.code, d.severity, d.line) == ("negative-candela", Severity.ERROR,
+                                            line_of(good, "150,300"))
     assert p.candela[0].tolist() == [1800, 1500, 1200, 900, 600, 0, 0]
     with pytest.raises(ParseError, match="strict mode"):
         usdies.read_profile(negative, format="gamma-csv", strict=True)
 
 
-def test_a_format_without_a_writer_says_so(studio: Path) -> None:
+def test_the_pages_reader_fills_the_luminaire_metadata_that_the_rest_of_usdies_reads(
+        studio: Path) -> None:
+    import studio_formats.gamma_csv  # noqa: F401
+
+    from usdies.cli.inspect import profile_summary
+
+    p = usdies.read_profile(studio)
+    assert p.luminaire == usdies.Luminaire(name="Spot 1800", manufacturer="Studio Lights")
+    summary = profile_summary(p)
+    assert (summary["luminaire"], summary["manufacturer"]) == ("Spot 1800", "Studio Lights")
+    assert summary["lamp_flux_lm"] is None and summary["luminaire_flux_lm"] is None
+
+
+def test_a_format_without_a_writer_says_so_and_the_others_write_its_profiles(
+        studio: Path) -> None:
     import studio_formats.gamma_csv  # noqa: F401
 
     p = usdies.read_profile(studio)
@@ -152,8 +173,15 @@ def test_a_format_without_a_writer_says_so(studio: Path) -> None:
                                                     "written; the formats written: ies, "
                                                     "eulumdat")):
         usdies.write_profile(p, studio.with_name("out.gcsv"))
-    usdies.write_profile(p, studio.with_name("out.ies"))   # to the formats that write
-    assert usdies.read_profile(studio.with_name("out.ies")) == p
+    for suffix in (".ies", ".ldt"):   # to the formats that write, its metadata with it
+        out = studio.with_name("out" + suffix)
+        usdies.write_profile(p, out)
+        back = usdies.read_profile(out)
+        assert back == p and back.format == usdies.format_for_path(out)
+        assert (back.luminaire.name, back.luminaire.manufacturer) == ("Spot 1800",
+                                                                     "Studio Lights")
+    assert b"[MANUFAC] Studio Lights\r\n[LUMINAIRE] Spot 1800\r\n" in \
+        studio.with_name("out.ies").read_bytes()
 
 
 def test_the_entry_point_of_an_installed_distribution_loads_on_the_first_lookup(

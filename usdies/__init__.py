@@ -32,6 +32,7 @@ from .formats import (
     write_ldt,
     write_profile,
 )
+from .luminaire import Colour, Emitter, Luminaire
 from .photometry import (
     INTERPOLATIONS,
     BeamAngles,
@@ -84,7 +85,9 @@ __all__ = [
     "BakeChoice",
     "BakeResult",
     "BeamAngles",
+    "Colour",
     "Diagnostic",
+    "Emitter",
     "EulumdatHeader",
     "FluxResult",
     "FormatError",
@@ -93,6 +96,7 @@ __all__ = [
     "LampSet",
     "LengthUnit",
     "LimitError",
+    "Luminaire",
     "LuminousOpening",
     "Multipliers",
     "ParseError",

@@ -89,16 +89,19 @@ def check_claims(profile: PhotometricProfile, flux: float | None = None
     found: list[Diagnostic] = []
     if flux is None:
         flux = luminous_flux(profile).value
-    e = profile.eulumdat
+    lum = profile.luminaire
     relative = profile.lumens_per_lamp is not None
     lamps = lamp_flux(profile)
     if relative and (lamps is None or lamps <= 0):
+        # a flux declared for the lamp set as a whole (EULUMDAT), else per lamp (IES)
+        by_set = bool(lum.lamp_sets) and lum.lamp_sets[0].lumens_per_lamp is None
         found.append(_note("lamp-flux-zero", "relative photometry with 0 lumens "
-                           + ("in its first lamp set" if e is not None else
+                           + ("in its first lamp set" if by_set else
                               f"({profile.lamp_count} lamp(s) x {profile.lumens_per_lamp:g} "
                               "lm)") + ": the candela have nothing to be relative to"))
     declared = luminaire_flux(profile)
-    source = "LORL x lamp flux"
+    source = "LORL x lamp flux" if lum.light_output_ratio is not None else \
+        "the luminaire's declared flux"
     if declared is None:
         declared, source = _absolute_lumens(profile), "[_ABSOLUTELUMENS]"
     if declared is not None and declared > 0 and flux > 0 \
@@ -107,7 +110,9 @@ def check_claims(profile: PhotometricProfile, flux: float | None = None
                            f"the data integrate to {flux:.6g} lm, {flux / declared:.3g} x the "
                            f"{declared:.6g} lm the file declares ({source}); beyond "
                            f"{FLUX_TOLERANCE:.0%}"))
-    if e is None and relative and lamps is not None and lamps > 0 and flux > 0:
+    # the lamps are what the data answer to where no luminaire flux is declared (IES)
+    if lum.luminaire_flux is None and relative and lamps is not None and lamps > 0 \
+            and flux > 0:
         ratio = flux / lamps
         if ratio > 1 + FLUX_TOLERANCE:
             found.append(_note("flux-above-lamp-flux",
@@ -121,12 +126,12 @@ def check_claims(profile: PhotometricProfile, flux: float | None = None
                                f"{lamps:.6g} lm of its lamps: under {LAMP_FLOOR:.0%}, the "
                                "lumens per lamp may be wrong"))
     found.extend(_poles(profile))
-    if e is not None:
+    if lum.downward_flux_fraction is not None:
         share = downward_fraction(profile)
-        if share is not None and abs(share - e.downward_flux_fraction) > DFF_TOLERANCE:
+        if share is not None and abs(share - lum.downward_flux_fraction) > DFF_TOLERANCE:
             found.append(_note("downward-fraction-mismatch",
                                f"the file's downward flux fraction is "
-                               f"{e.downward_flux_fraction:g}%, the data's {share:.1f}%"))
+                               f"{lum.downward_flux_fraction:g}%, the data's {share:.1f}%"))
     return tuple(found)
 
 

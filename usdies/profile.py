@@ -2,8 +2,10 @@
 
 A :class:`PhotometricProfile` is what a reader returns: the measured intensity table in candela
 (every multiplier already applied), the goniometer geometry, and the file's metadata, with a
-diagnostic for each deviation from the format that the reader recovered from. It needs numpy
-only; sampling, integration and baking live in later stages of the pipeline.
+diagnostic for each deviation from the format that the reader recovered from. What it says of
+its luminaire, whatever the format, is a :class:`~usdies.luminaire.Luminaire`
+(:attr:`PhotometricProfile.luminaire`). It needs numpy only; sampling, integration and baking
+live in later stages of the pipeline.
 
 Conventions:
     * Angles are in degrees, as in the file. The candela table has one row per horizontal angle
@@ -18,18 +20,29 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Mapping
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 from functools import cached_property
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+
+from ._frozen import quick_init
+from .luminaire import (
+    NO_LUMINAIRE,
+    LampSet,
+    Luminaire,
+    LuminousOpening,
+    keyword_luminaire,
+    luminous_opening,
+)
 
 __all__ = [
     "Diagnostic",
     "EulumdatHeader",
     "LampSet",
     "LengthUnit",
+    "Luminaire",
     "LuminousOpening",
     "Multipliers",
     "PhotometricProfile",
@@ -43,39 +56,6 @@ __all__ = [
 ]
 
 FloatArray = npt.NDArray[np.float64]
-_T = TypeVar("_T")
-
-
-def quick_init(cls: type[_T]) -> type[_T]:
-    """Give the frozen dataclass `cls` an ``__init__`` that stores each field straight into
-    the new instance's ``__dict__``, with the generated one's parameters, order and defaults.
-
-    The generated ``__init__`` of a frozen dataclass sets each field through
-    ``object.__setattr__``, a call per field: 3 microseconds for a profile's 20 fields, which
-    every file read pays (with its opening, multipliers and EULUMDAT header: some 10
-    microseconds a file, more than converting a small file's numbers). Storing them takes a
-    quarter of that. The instance is the same (frozen all the same: assignment still raises).
-    The code is made from the field names alone, as :mod:`dataclasses` makes its own; a class
-    with ``__post_init__``, fields left out of ``__init__`` or default factories keeps the
-    generated one."""
-    fs = fields(cls)  # type: ignore[arg-type]
-    names = [f.name for f in fs]
-    if hasattr(cls, "__post_init__") or "__slots__" in cls.__dict__ or {"self", "d"} & set(
-            names) or any(not f.init or f.default_factory is not MISSING for f in fs):
-        return cls
-    defaults = {f"_default_{f.name}": f.default for f in fs if f.default is not MISSING}
-    params = ", ".join(f.name if f.default is MISSING else f"{f.name}=_default_{f.name}"
-                       for f in fs)
-    body = "".join(f"    d[{name!r}] = {name}\n" for name in names)
-    namespace: dict[str, Any] = {}
-    exec(f"def __init__(self, {params}):\n    d = self.__dict__\n{body}", defaults, namespace)
-    init = namespace["__init__"]
-    generated = cls.__init__
-    init.__qualname__ = f"{cls.__qualname__}.__init__"
-    init.__module__ = cls.__module__
-    init.__annotations__ = dict(generated.__annotations__)
-    cls.__init__ = init  # type: ignore[method-assign]
-    return cls
 
 
 class PhotometricType(enum.Enum):
@@ -152,32 +132,6 @@ class Diagnostic:
 
 @quick_init
 @dataclass(frozen=True)
-class LuminousOpening:
-    """Size and shape of the luminous opening (LM-63-2019 table 1; EULUMDAT luminous area)."""
-
-    shape: str
-    """From the signs of the file's width, length and height (LM-63-2019 table 1): point,
-    rectangular, rectangular-with-sides, circular, ellipse, vertical-cylinder,
-    vertical-ellipsoidal-cylinder, sphere, ellipsoidal-spheroid,
-    horizontal-cylinder-along-length (-w, +l, -h: axis along the length),
-    horizontal-ellipsoidal-cylinder-along-length, horizontal-cylinder-along-width (+w, -l, -h),
-    horizontal-ellipsoidal-cylinder-along-width, vertical-circle-facing-length (-w, 0, -h),
-    vertical-ellipse-facing-length, vertical-circle-facing-width (0, -l, -h),
-    vertical-ellipse-facing-width, or unknown (a sign combination the standard does not
-    define). A negative width alone (-d, 0, 0), the round opening of older files, is
-    circular. EULUMDAT: rectangular, or circular when the luminous width is 0."""
-    width: float
-    """The file's luminous width (a diameter for round shapes), metres, >= 0."""
-    length: float
-    """The file's luminous length, metres, >= 0."""
-    height: float
-    """Vertical size, metres, >= 0."""
-    signed: tuple[float, float, float]
-    """Width, length and height with the signs that encode the shape (LM-63), metres."""
-
-
-@quick_init
-@dataclass(frozen=True)
 class Tilt:
     """Lamp tilt data (IES ``TILT=INCLUDE`` or ``TILT=<file>``): output factor by tilt angle."""
 
@@ -217,25 +171,6 @@ class Multipliers:
     """EULUMDAT only: total lamp flux / 1000 lm that converts cd/klm to cd; 1 for IES."""
     scale: float
     """The product applied to the file's numbers to give `PhotometricProfile.candela`."""
-
-
-@quick_init
-@dataclass(frozen=True)
-class LampSet:
-    """One EULUMDAT lamp set (lines 26a-26f)."""
-
-    count: int
-    """Number of lamps; negative in the file means absolute photometry (stored as read)."""
-    lamp_type: str
-    """Type of lamps, free text."""
-    flux: float
-    """Total luminous flux of the set's lamps, lumens."""
-    colour: str
-    """Colour appearance or colour temperature as written (e.g. ``"3000K"``, ``"ww"``)."""
-    colour_rendering: str
-    """Colour rendering group or index as written (e.g. ``"1B"``, ``"80"``)."""
-    wattage: float
-    """Wattage including ballast, watts."""
 
 
 @quick_init
@@ -314,8 +249,10 @@ class PhotometricProfile:
 
     Equality (``==``) compares the photometry and the metadata that describe the luminaire, not
     where the data came from: the source path, the sha256, the diagnostics, the LM-63 version and
-    the multipliers (already folded into `candela`) are left out, so a profile written with
-    :func:`usdies.write_ies` and read back compares equal to the original.
+    the multipliers (already folded into `candela`) are left out, and so are the format's own
+    records (keywords, labels, the EULUMDAT header) and the luminaire metadata made of them, which
+    each format holds only in part; so a profile written with :func:`usdies.write_ies` and read
+    back compares equal to the original.
     """
 
     format: str
@@ -359,13 +296,18 @@ class PhotometricProfile:
     labels: tuple[str, ...]
     """Free-form header lines that are not keywords (LM-63-1986 labels, vendor lines)."""
     eulumdat: EulumdatHeader | None
-    """The EULUMDAT header, or None for IES files."""
+    """The EULUMDAT header as read, or None for other formats: EULUMDAT's own record, for
+    its writer and round trip; code outside :mod:`usdies.formats` reads `luminaire`."""
     source_path: str | None
     """Path the profile was read from, or None for bytes and unnamed file objects."""
     diagnostics: tuple[Diagnostic, ...] = field(default=())
     """Every deviation from the format that the reader recovered from, in file order."""
     content: bytes = field(default=b"", repr=False)
     """The file's bytes as read (empty for a profile made with :func:`make_profile`)."""
+    luminaire: Luminaire = field(default=NO_LUMINAIRE)
+    """What the file says of its luminaire, the same fields whatever the format: names,
+    lamp sets, declared fluxes, colour, emitters (see :class:`~usdies.luminaire.Luminaire`:
+    every reader fills what its format holds)."""
 
     @cached_property
     def sha256(self) -> str:
@@ -380,7 +322,8 @@ class PhotometricProfile:
                               + self.candela.tobytes()).hexdigest()
 
     _IDENTITY_FIELDS = frozenset({"source_path", "content", "diagnostics", "version", "multipliers",
-                                  "format", "keywords", "labels", "eulumdat", "units"})
+                                  "format", "keywords", "labels", "eulumdat", "units",
+                                  "luminaire"})
 
     @property
     def absolute_photometry(self) -> bool:
@@ -448,41 +391,6 @@ def horizontal_symmetry(horiz: FloatArray, ptype: PhotometricType) -> Symmetry:
     return Symmetry.PARTIAL
 
 
-def luminous_opening(width: float, length: float, height: float) -> LuminousOpening:
-    """Shape of the luminous opening from the signs of its dimensions (LM-63-2019 table 1).
-
-    Arguments are in metres, signed as in the file; the result holds their magnitudes.
-    """
-    w, ln, h = abs(width), abs(length), abs(height)
-    key = ((width > 0) - (width < 0), (length > 0) - (length < 0), (height > 0) - (height < 0))
-    shape = _SHAPES.get(key, "unknown")
-    if isinstance(shape, tuple):
-        a, b = {"wl": (w, ln), "wh": (w, h), "lh": (ln, h)}[shape[0]]
-        equal = abs(a - b) <= 1e-9 * max(1.0, a)
-        if shape[0] == "wl" and key == (-1, -1, -1):
-            equal = equal and abs(w - h) <= 1e-9 * max(1.0, w)
-        shape = shape[1] if equal else shape[2]
-    return LuminousOpening(shape, w, ln, h, (width, length, height))
-
-
-# sign pattern -> shape, or (dimensions that must be equal, shape if equal, shape if not)
-_SHAPES: dict[tuple[int, int, int], str | tuple[str, str, str]] = {
-    (0, 0, 0): "point",
-    (-1, 0, 0): "circular",  # not in LM-63-2019's table; the older files' round opening
-    (1, 1, 0): "rectangular",
-    (1, 1, 1): "rectangular-with-sides",
-    (-1, -1, 0): ("wl", "circular", "ellipse"),
-    (-1, -1, 1): ("wl", "vertical-cylinder", "vertical-ellipsoidal-cylinder"),
-    (-1, -1, -1): ("wl", "sphere", "ellipsoidal-spheroid"),
-    (-1, 1, -1): ("wh", "horizontal-cylinder-along-length",
-                  "horizontal-ellipsoidal-cylinder-along-length"),
-    (1, -1, -1): ("lh", "horizontal-cylinder-along-width",
-                  "horizontal-ellipsoidal-cylinder-along-width"),
-    (-1, 0, -1): ("wh", "vertical-circle-facing-length", "vertical-ellipse-facing-length"),
-    (0, -1, -1): ("lh", "vertical-circle-facing-width", "vertical-ellipse-facing-width"),
-}
-
-
 def _fields_equal(a: Any, b: Any, skip: frozenset[str] = frozenset()) -> bool:
     if type(a) is not type(b):
         return NotImplemented  # type: ignore[no-any-return]
@@ -527,6 +435,7 @@ def make_profile(
     source_path: str | None = None,
     content: bytes = b"",
     diagnostics: tuple[Diagnostic, ...] = (),
+    luminaire: Luminaire | None = None,
 ) -> PhotometricProfile:
     """A profile from a table of candela, for analytic and designed distributions, and for
     the readers of simple formats (docs/adding-a-format.md).
@@ -541,6 +450,8 @@ def make_profile(
             format name; `version` likewise.
         source_path: the path it was read from, if any; `content` the file's bytes (its
             sha256 is then theirs); `diagnostics` what its reader recovered from.
+        luminaire: what is known of the luminaire; by default what the keywords and lamps
+            say (:func:`~usdies.luminaire.keyword_luminaire`), as for an IES file.
 
     Raises:
         ValueError: angles that do not increase, or candela that are not finite and >= 0 (a
@@ -561,4 +472,6 @@ def make_profile(
         lumens_per_lamp=lumens_per_lamp,
         multipliers=Multipliers(1.0, 1.0, None, None, None, 1.0, 1.0),
         input_watts=input_watts, tilt=tilt, keywords=keywords, labels=(), eulumdat=None,
-        source_path=source_path, diagnostics=tuple(diagnostics), content=bytes(content))
+        source_path=source_path, diagnostics=tuple(diagnostics), content=bytes(content),
+        luminaire=keyword_luminaire(keywords, lamp_count, lumens_per_lamp, input_watts)
+        if luminaire is None else luminaire)

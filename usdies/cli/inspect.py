@@ -73,11 +73,17 @@ def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
     bare lamps' flux the file declares (:func:`~usdies.photometry.lamp_flux`: the first
     EULUMDAT lamp set only), ``luminaire_flux_lm`` the luminaire's declared output
     (:func:`~usdies.photometry.luminaire_flux`: EULUMDAT LORL x lamp flux), None where the
-    file declares none."""
+    file declares none. What the file says of its luminaire comes from its luminaire
+    metadata (:class:`~usdies.luminaire.Luminaire`), whatever the format: ``luminaire``,
+    ``manufacturer``, ``catalogue_number``, ``lamp_sets`` (flux in lumens, wattage in watts),
+    ``light_output_ratio_percent``, ``downward_flux_fraction_percent``, ``colour`` and
+    ``emitters`` (openings in metres)."""
+    import dataclasses
+
     from ..claims import check_claims
 
     v, h = p.vertical_angles, p.horizontal_angles
-    e = p.eulumdat
+    lum = p.luminaire
     beam = beam_angles(p)
     field = beam_angles(p, 0.1)
     flux = luminous_flux(p).value
@@ -106,9 +112,17 @@ def profile_summary(p: PhotometricProfile) -> dict[str, Any]:
         "tilt": None if p.tilt is None else {"source": p.tilt.source,
                                              "geometry": p.tilt.geometry,
                                              "count": int(p.tilt.angles.size)},
-        "luminaire": p.keyword("LUMINAIRE") or (e.luminaire_name if e else None),
-        "manufacturer": p.keyword("MANUFAC") or (e.company if e else None),
-        "light_output_ratio_percent": e.light_output_ratio if e else None,
+        "luminaire": lum.name,
+        "manufacturer": lum.manufacturer,
+        "light_output_ratio_percent": lum.light_output_ratio,
+        "catalogue_number": lum.catalogue_number,
+        "lamp_sets": [{"count": s.count, "type": s.lamp_type, "flux_lm": s.flux,
+                       "lumens_per_lamp": s.lumens_per_lamp, "colour": s.colour,
+                       "colour_rendering": s.colour_rendering, "wattage_w": s.wattage}
+                      for s in lum.lamp_sets],
+        "downward_flux_fraction_percent": lum.downward_flux_fraction,
+        "colour": None if lum.colour is None else dataclasses.asdict(lum.colour),
+        "emitters": [dataclasses.asdict(m) for m in lum.emitters],
         "diagnostics": [
             {"code": d.code, "severity": d.severity.value, "line": d.line, "column": d.column,
              "message": d.message}

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..profile import FloatArray, Severity, Tilt, quick_init
+from .._frozen import quick_init
+from ..profile import FloatArray, Severity, Tilt
 from .checks import flush_subnormal, reduce_max, reduce_min
 from .limits import MAX_CANDELA
 from .report import Reporter

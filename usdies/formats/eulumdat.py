@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import WriteError
+from ..luminaire import Luminaire
 from ..profile import (
     EulumdatHeader,
     FloatArray,
@@ -404,6 +405,14 @@ class _Reader:
         absolute = first is not None and first.count < 0
         lamp_count = abs(first.count) if first is not None else 0
         per_lamp = None if absolute or not lamp_count else flux / lamp_count
+        declared = None if first is None else first.flux  # lumens, as read (not 0 -> 1000)
+        # positional, in Luminaire's field order: name, manufacturer, catalogue number, lamp
+        # sets, lamp flux (the first set's: none for absolute photometry), luminaire flux
+        # (LORL x that), LORL, DFF
+        luminaire = Luminaire(
+            h.name, h.company, h.number, h.sets,
+            None if per_lamp is None or declared is None else abs(declared),
+            None if declared is None else h.lor / 100.0 * abs(declared), h.lor, h.dff)
         mult = Multipliers(candela_multiplier=factor, ballast_factor=1.0,
                            ballast_lamp_factor=None, future_use=None, file_generation_type=None,
                            flux_scale=flux_scale, scale=scale)
@@ -428,6 +437,7 @@ class _Reader:
             source_path=self.src.path,
             content=self.src.data,
             diagnostics=tuple(rep.diagnostics),
+            luminaire=luminaire,
         )
 
     def _token_offset(self, start: int, k: int) -> int:
@@ -638,7 +648,8 @@ def _cd_per_klm(rep: Reporter, h: _Header) -> tuple[float, float]:
 
     The first lamp set's total flux (its magnitude) counts: further sets are alternative
     equipment for the same luminaire (DIALux, EULUMDAT description), never summed."""
-    flux = abs(h.sets[0].flux) if h.sets else 1000.0
+    declared = h.sets[0].flux if h.sets else None
+    flux = 1000.0 if declared is None else abs(declared)
     if flux == 0:
         rep.note("bad-lamp-flux", Severity.ERROR,
                  "the first lamp set's flux is 0 lm; intensities read as cd/klm of 1000 lm",
@@ -725,10 +736,11 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
     Intensities are written in cd/klm of the lamps' flux (lamp count x lumens per lamp; for
     absolute photometry one lamp set of -1 lamps and 1000 lm, so cd/klm equals cd). Header
     fields come from the profile's EULUMDAT header when it has one, else from its IES keywords
-    ([MANUFAC], [LUMINAIRE], [LUMCAT], [TEST], [ISSUEDATE]), with the light output ratio
-    LORL and the downward flux fraction DFF the data give (the integrated flux over the
-    lamps' flux; the share emitted below the horizontal; LORL 100% for absolute photometry),
-    so that the file's claims agree with its data (:mod:`usdies.claims`).
+    ([MANUFAC], [LUMINAIRE], [LUMCAT], [TEST], [ISSUEDATE], [LAMP]) and, where those are
+    missing, its luminaire metadata (names, the first lamp set's type and colour), with the
+    light output ratio LORL and the downward flux fraction DFF the data give (the integrated
+    flux over the lamps' flux; the share emitted below the horizontal; LORL 100% for absolute
+    photometry), so that the file's claims agree with its data (:mod:`usdies.claims`).
     Values read back equal to within floating-point rounding of the cd/klm conversion. A
     closing C360 plane is dropped (EULUMDAT has none: C360 is C0), so a file whose 360 plane
     differs from its 0 plane reads back with the 0 plane there.
@@ -743,6 +755,8 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
                          "convert it with usdies.photometry.as_type_c first", path)
     isym, full, rows = _full_planes(profile, path)
     e = profile.eulumdat
+    lum = profile.luminaire   # where neither the header nor a keyword says (another format)
+    lamps = lum.lamp_sets[0] if lum.lamp_sets else None
     if profile.lumens_per_lamp is None:
         count, flux = -1, 1000.0
     else:
@@ -770,7 +784,7 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
 
     o = profile.opening
     lines = [
-        (e.company if e else kw.get("MANUFAC", ""))[:78],
+        (e.company if e else kw.get("MANUFAC", lum.manufacturer or ""))[:78],
         str(e.type_indicator if e else (1 if isym == 1 else 3)),
         str(isym),
         str(full.size),
@@ -780,8 +794,8 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
         num(gamma[1] - gamma[0]) if gamma.size > 1 and np.allclose(np.diff(gamma),
                                                                   gamma[1] - gamma[0]) else "0",
         e.report_number if e else kw.get("TEST", ""),
-        e.luminaire_name if e else kw.get("LUMINAIRE", ""),
-        e.luminaire_number if e else kw.get("LUMCAT", ""),
+        e.luminaire_name if e else kw.get("LUMINAIRE", lum.name or ""),
+        e.luminaire_number if e else kw.get("LUMCAT", lum.catalogue_number or ""),
         os.path.basename(os.fspath(path)),
         e.date_user if e else kw.get("ISSUEDATE", ""),
         num(e.luminaire_length if e else o.length * 1000),
@@ -796,10 +810,12 @@ def write_ldt(profile: PhotometricProfile, path: str | os.PathLike[str]) -> None
         num(e.measurement_tilt if e else 0),
         "1",
         str(count),
-        e.lamp_sets[0].lamp_type if e and e.lamp_sets else kw.get("LAMP", "lamp"),
+        e.lamp_sets[0].lamp_type if e and e.lamp_sets else kw.get(
+            "LAMP", lamps.lamp_type if lamps and lamps.lamp_type else "lamp"),
         num(flux),
-        e.lamp_sets[0].colour if e and e.lamp_sets else "",
-        e.lamp_sets[0].colour_rendering if e and e.lamp_sets else "",
+        e.lamp_sets[0].colour if e and e.lamp_sets else lamps.colour if lamps else "",
+        e.lamp_sets[0].colour_rendering if e and e.lamp_sets else
+        lamps.colour_rendering if lamps else "",
         num(profile.input_watts),
     ]
     # text fields are single lines: fold multi-line keyword values

@@ -26,6 +26,7 @@ from typing import NoReturn
 import numpy as np
 
 from ..errors import UsdiesError, WriteError
+from ..luminaire import keyword_luminaire
 from ..profile import (
     Diagnostic,
     FloatArray,
@@ -481,6 +482,7 @@ class _Reader:
         symmetry = self._symmetry(horiz, ptype, idx + nv)
         f = _FEET if units is LengthUnit.FEET else 1.0
         opening = luminous_opening(width * f, length * f, height * f)
+        per_lamp = None if lumens < 0 else lumens
         return PhotometricProfile(
             format="ies",
             version=version,
@@ -492,7 +494,7 @@ class _Reader:
             units=units,
             opening=opening,
             lamp_count=lamps,
-            lumens_per_lamp=None if lumens < 0 else lumens,
+            lumens_per_lamp=per_lamp,
             multipliers=mult,
             input_watts=watts,
             tilt=tilt,
@@ -502,6 +504,7 @@ class _Reader:
             source_path=self.src.path,
             content=self.src.data,
             diagnostics=tuple(rep.diagnostics),
+            luminaire=keyword_luminaire(keywords, lamps, per_lamp, watts),
         )
 
     # -- helpers ---------------------------------------------------------------------------
@@ -779,7 +782,9 @@ def write_ies(profile: PhotometricProfile, path: str | os.PathLike[str], *,
     angles and candela are written with the shortest digits that read back exactly, the opening
     in metres. Keywords are
     kept in order (with ``[MORE]`` for multi-line values) and the keywords LM-63-2019 requires
-    are added when missing. The file is written atomically (a temporary file, then renamed).
+    are added when missing; a profile without keywords gets those of its EULUMDAT header, else
+    of its luminaire metadata ([MANUFAC], [LUMCAT], [LUMINAIRE], [LAMP]). The file is written
+    atomically (a temporary file, then renamed).
     """
     if version not in ("2019", "2002"):
         raise WriteError(f"LM-63 version must be 2019 or 2002, not {version!r}", path)
@@ -791,6 +796,12 @@ def write_ies(profile: PhotometricProfile, path: str | os.PathLike[str], *,
         kws = [(k, v) for k, v in (("MANUFAC", e.company), ("LUMCAT", e.luminaire_number),
                                     ("LUMINAIRE", e.luminaire_name), ("TEST", e.report_number),
                                     ("ISSUEDATE", e.date_user)) if v]
+        present = {k for k, _ in kws}
+    elif not kws:   # a profile of another format: what its luminaire metadata name
+        lum = profile.luminaire
+        lamp = lum.lamp_sets[0].lamp_type if lum.lamp_sets else ""
+        kws = [(k, v) for k, v in (("MANUFAC", lum.manufacturer), ("LUMCAT", lum.catalogue_number),
+                                    ("LUMINAIRE", lum.name), ("LAMP", lamp)) if v]
         present = {k for k, _ in kws}
     for k in _REQUIRED_2019 if version == "2019" else ("TEST", "MANUFAC"):
         if k not in present:

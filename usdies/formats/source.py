@@ -17,8 +17,8 @@ import stat
 from dataclasses import dataclass
 from typing import BinaryIO
 
+from .._frozen import quick_init
 from ..errors import LimitError, UsdiesError
-from ..profile import quick_init
 from .limits import MAX_FILE_BYTES
 
 __all__ = [

@@ -11,31 +11,27 @@ __all__ = ["lamp_flux", "luminaire_flux"]
 
 def lamp_flux(profile: PhotometricProfile) -> float | None:
     """The flux of the bare lamps as the file declares it, lumens (before the luminaire's
-    losses; what relative photometry is normalised to).
-
-    EULUMDAT: the first lamp set's total flux (its magnitude); further lamp sets are
-    alternative equipment for the same luminaire, never summed (as the reader converts cd/klm
-    with the first set only). IES and others: lamp count x lumens per lamp. None for absolute
+    losses; what relative photometry is normalised to): the luminaire metadata's
+    (:attr:`~usdies.luminaire.Luminaire.lamp_flux`: EULUMDAT the first lamp set's total
+    flux, its magnitude, further lamp sets being alternative equipment for the same
+    luminaire, never summed, as the reader converts cd/klm with the first set only; IES lamp
+    count x lumens per lamp), else lamp count x lumens per lamp. None for absolute
     photometry (IES lumens per lamp -1, a negative EULUMDAT lamp count) and whenever the file
     gives no lumens per lamp (a EULUMDAT file without lamp sets or with 0 lamps).
     """
     if profile.lumens_per_lamp is None:
         return None
-    e = profile.eulumdat
-    if e is not None and e.lamp_sets:
-        return abs(e.lamp_sets[0].flux)
-    return profile.lamp_count * profile.lumens_per_lamp
+    declared = profile.luminaire.lamp_flux
+    return profile.lamp_count * profile.lumens_per_lamp if declared is None else declared
 
 
 def luminaire_flux(profile: PhotometricProfile) -> float | None:
-    """The luminaire's output as the file declares it, lumens: for EULUMDAT, the light output
+    """The luminaire's output as the file declares it, lumens (the luminaire metadata's
+    :attr:`~usdies.luminaire.Luminaire.luminaire_flux`): for EULUMDAT, the light output
     ratio LORL (percent) / 100 x the first lamp set's flux (its magnitude), the flux that
     :func:`luminous_flux` of the table should come close to. None for EULUMDAT files without
     lamp sets and for IES files: LM-63 has no keyword for a luminaire's lumens (vendor
     keywords such as ``[_TOTALLUMINAIRELUMENS]`` are kept in ``profile.keywords`` but not read
     as one; in the corpus they appear in radiometric files, where the figure is not lumens).
     """
-    e = profile.eulumdat
-    if e is None or not e.lamp_sets:
-        return None
-    return e.light_output_ratio / 100.0 * abs(e.lamp_sets[0].flux)
+    return profile.luminaire.luminaire_flux

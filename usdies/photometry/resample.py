@@ -45,7 +45,8 @@ def as_type_c(profile: PhotometricProfile, *, step: float = 0.5,
     return make_profile(g, c, table, lamp_count=profile.lamp_count,
                         lumens_per_lamp=profile.lumens_per_lamp,
                         input_watts=profile.input_watts, opening=profile.opening.signed,
-                        keywords=profile.keywords, tilt=profile.tilt)
+                        keywords=profile.keywords, tilt=profile.tilt,
+                        luminaire=profile.luminaire)
 
 
 @dataclass(frozen=True)

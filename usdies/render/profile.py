@@ -355,10 +355,9 @@ def _draw_figures(fig: Figure, cell: Any, profile: PhotometricProfile, figures: 
 
 # -- formatting and output -------------------------------------------------------------------------
 def _luminaire_name(profile: PhotometricProfile) -> str:
-    """The IES ``[LUMINAIRE]`` keyword, else the EULUMDAT luminaire name, else "-"."""
-    name = profile.keyword("LUMINAIRE")
-    if not name and profile.eulumdat is not None:
-        name = profile.eulumdat.luminaire_name
+    """The luminaire's name (IES ``[LUMINAIRE]``, EULUMDAT line 9: its luminaire metadata),
+    else "-"."""
+    name = profile.luminaire.name
     return name.strip() if name and name.strip() else "-"
 
 
