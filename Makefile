@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench stages clean bpy node
+.PHONY: demo test test-fast lint bench stages clean bpy node
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -69,6 +69,10 @@ lint: $(STAMP)
 
 test: lint $(BPY_STAMP) $(NODE_STAMP)
 	$(BIN)/python -m pytest -q
+
+# the inner loop: no real renderers or external programs, nothing slow (see tests/conftest.py)
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not (bpy or node or radiance or gl or openjd or slow)"
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/parse.py

@@ -1,13 +1,13 @@
 """Fuzz the readers: mutate the real files of ../shared/photometry and feed them to usdies.
 
 The long run of the fuzzing engine, benchmarks/fuzzing.py (the mutations, what one input's
-outcome is, shrinking: see its docstring), which tests/test_fuzz.py runs CI-sized. Each input
-goes through :func:`usdies.read_profile` (given the format by the seed file's suffix, or left
-to detect it; strict in one in ten; read from a file beside a tilt file in one in ten) and,
-when it parses, :func:`usdies.luminous_flux`; one in ``--bake-every`` parsed profiles is also
-baked (``1d`` auto-sized, or ``2d`` at a forced 16 x 8). Input ``i`` of seed ``s`` is a pure
-function of ``(s, i)`` and the corpus, so a run is reproducible whatever the number of worker
-processes, and any input can be rebuilt with :func:`fuzzing.make_input`.
+outcome is, shrinking: see its docstring), which tests/formats/test_fuzz.py runs CI-sized. Each
+input goes through :func:`usdies.read_profile` (given the format by the seed file's suffix, or
+left to detect it; strict in one in ten; read from a file beside a tilt file in one in ten)
+and, when it parses, :func:`usdies.luminous_flux`; one in ``--bake-every`` parsed profiles is
+also baked (``1d`` auto-sized, or ``2d`` at a forced 16 x 8). Input ``i`` of seed ``s`` is a
+pure function of ``(s, i)`` and the corpus, so a run is reproducible whatever the number of
+worker processes, and any input can be rebuilt with :func:`fuzzing.make_input`.
 
     .venv/bin/python benchmarks/fuzz.py [--inputs 100000] [--seed 0] [--jobs 2] [--out DIR]
 

@@ -35,7 +35,7 @@ The last line of stdout is one JSON object: stages, lights (clean, bad), failing
 failures by invariant and by exception class, distinct failure classes, seconds. Every
 failure goes to ``--failures`` (one JSON line each: the invariant, the exception, the
 attribute, its type and value, the whole case and, for the first ones of each class, the
-minimal case): ``--repro`` rebuilds one and runs it again. tests/test_fuzz_usd.py runs a
+minimal case): ``--repro`` rebuilds one and runs it again. tests/usd/test_fuzz_usd.py runs a
 bounded run of the same engine. The exit status is 1 when any stage failed.
 """
 

@@ -1,7 +1,7 @@
 """The fuzzing engine: mutations of real photometric files, one input's outcome, shrinking.
 
 Used by the long run, benchmarks/fuzz.py (its command line, worker processes and report), and
-by the CI-sized runs of tests/test_fuzz.py, which import it as a plain module (pytest puts
+by the CI-sized runs of tests/formats/test_fuzz.py, which import it as a plain module (pytest puts
 benchmarks/ on sys.path: ``pythonpath`` in pyproject.toml; a script in benchmarks/ has it there
 already).
 
@@ -711,7 +711,7 @@ def large_inputs() -> dict[str, tuple[bytes, str]]:
     """Inputs (data, format) that the readers once took seconds or minutes on, each a crash
     the fuzzer found: a Python loop over every byte or token of a large file on an error
     path, a quadratic or exponential regex on a long header line. The long run reports how
-    long reading each takes (under 1 s each); tests/test_ies_reader.py asserts that the time
+    long reading each takes (under 1 s each); tests/formats/test_ies_reader.py asserts that the time
     grows linearly with their size, which a loaded machine cannot fail."""
     return {
         "ies-trailing-data-8mb": (b"TILT=NONE\n1 1000 1 1 1 1 2 0 0 0 1 1 0\n0\n0\n10\n"

@@ -295,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
         "ratio_vs_fromstring": overall["ratio_vs_fromstring"],
         "ratio_vs_floor_mixed": overall["ratio_vs_floor_mixed"],
         "ratio_vs_peer": overall.get("ratio_vs_peer"),
-        # issue 13's goals: overall within 1.3x of the floor, and no slower than the peer in
+        # the goals: overall within 1.3x of the floor, and no slower than the peer in
         # any size class
         "floor_goal": GOAL_VS_FLOOR,
         "floor_goal_met": bool(overall["ratio_vs_floor"] <= GOAL_VS_FLOOR),

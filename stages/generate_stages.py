@@ -4,7 +4,7 @@ Each stage has a camera, a few meshes with display colours, and lights marked wi
 PhotometricLightAPI that use the profiles in stages/profiles/ (written by
 stages/generate_profiles.py). Y is up, one unit is one metre. The meshes carry extents and
 normals, so that the stages pass the validators studios run (usdchecker, NVIDIA's Omniverse
-Asset Validator: tests/test_studio_validators.py).
+Asset Validator: tests/usd/test_studio_validators.py).
 
     .venv/bin/python stages/generate_stages.py      # rewrites stages/*.usda
 """

@@ -4,7 +4,7 @@ A loaded machine stretches every timing; it does not change how many Python line
 executes (:func:`python_lines`), and it stretches two timings taken side by side, interleaved,
 alike (:func:`time_ratio`). So a test asserts that 8 times the input takes well under 64 times
 as long (quadratic), or that the Python lines run do not grow with the input (a Python loop
-over its bytes or tokens), instead of a time in seconds (issue 9: "Tests that cannot flake").
+over its bytes or tokens), instead of a time in seconds ("Tests that cannot flake").
 Speed figures themselves are the benchmarks' (benchmarks/fuzz.py reports the large inputs').
 """
 

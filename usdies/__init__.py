@@ -2,13 +2,12 @@
 
 Data flows one way: file -> :func:`read_profile` -> :class:`PhotometricProfile` -> (sampled,
 integrated, baked) -> USD attributes. Importing usdies needs numpy only, and so do reading,
-sampling and integrating profiles (tests/test_install.py holds it to that in an environment of
-numpy alone). Of the other dependencies, two are tried at import where installed: pxr.Plug, to
-register the USD schema before any stage is opened, and fastnumbers, the readers' faster number
-conversion; scipy, colour-science, OpenImageIO, tqdm and the rest of pxr are imported by the
-functions that use them (writing an image and the Sobol flux method name the missing package
-in an errors.MissingDependencyError).
-"""
+sampling and integrating profiles (tests/formats/test_install.py holds it to that in an
+environment of numpy alone). Of the other dependencies, two are tried at import where
+installed: pxr.Plug, to register the USD schema before any stage is opened, and fastnumbers,
+the readers' faster number conversion; scipy, colour-science, OpenImageIO, tqdm and the rest of
+pxr are imported by the functions that use them (writing an image and the Sobol flux method
+name the missing package in an errors.MissingDependencyError)."""
 
 from __future__ import annotations
 

@@ -57,8 +57,8 @@ Cycles puts the file's C0 on the light's -Y axis and C90 on its -X axis (looking
 C increases clockwise), interpolates the table bicubically (Catmull-Rom: the fractions of
 the actual angles, the slopes of an even grid, wrapped round a full 0..360 set of planes and
 mirrored at a pole the file reaches; usdies.usd.renderer_files.cycles_reading, which
-tests/test_cycles.py holds to within 0.02 % RMS of a render of a coarse narrow beam) and reads
-a C90-C270 file rotated by -90 degrees. A file Cycles cannot
+tests/renderers/test_cycles.py holds to within 0.02 % RMS of a render of a coarse narrow
+beam) and reads a C90-C270 file rotated by -90 degrees. A file Cycles cannot
 read renders black (e.g. type A) or as its fallback, a constant 100 from the IES node; the
 latter is recognised and gives exit status 3 (``--allow-unread`` to accept it).
 

@@ -3,7 +3,7 @@ installed.
 
 fastnumbers (a dependency: fast_float in C) converts where it is installed, numpy where it
 is not (a DCC's Python): the same values, refusals and errors either way
-(tests/test_convert.py holds the two to that). :func:`use_converter` picks one for the rest
+(tests/formats/test_convert.py holds the two to that). :func:`use_converter` picks one for the rest
 of the process (the parse benchmark's ``--converter numpy``).
 """
 
@@ -71,7 +71,7 @@ def convert(tokens: Sequence[bytes]) -> FloatArray:
     fastnumbers does not read (anything that is no plain number: ``1_0``, which float()
     reads, and every token numpy refuses) and every NaN (``nan(1)`` it reads, numpy refuses)
     go to numpy instead, so that a value, a refusal and the error that names the token are
-    numpy's whichever converter ran. tests/test_convert.py holds the two to that."""
+    numpy's whichever converter ran. tests/formats/test_convert.py holds the two to that."""
     if _try_array is not None:
         try:
             out: FloatArray = _try_array(tokens, nan=_no_nan)

@@ -3,7 +3,7 @@ cubic (PCHIP) in the file's own coordinates, its values, grids and integrals.
 
 Numpy only. The PCHIP is written here rather than taken from scipy's PchipInterpolator, whose
 numbers it reproduces to rounding (``pchip_slopes`` is held to scipy's within 1e-13 in
-tests/test_interpolation.py), because scipy cannot give the same results the same way:
+tests/photometry/test_interpolation.py), because scipy cannot give the same results the same way:
 
 * Across the planes the reading is one PCHIP per point read, through the planes' values at
   that point's own vertical angle: :meth:`Cubic.at` builds each from the four nodes around
