@@ -74,12 +74,14 @@ def test_lamp_flux_is_the_first_lamp_sets_never_the_sum(tmp_path: Path) -> None:
 
 def test_format_choices_come_from_the_registry(tmp_path: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:
-    assert usdies.format_names() == tuple(usdies.FORMATS) == ("ies", "eulumdat")
+    assert usdies.format_names() == tuple(usdies.FORMATS) == ("ies", "eulumdat", "tm33")
     assert main(["inspect", "--help"]) == 0   # argparse prints the help to sys.stdout
     assert "{" + ",".join(usdies.format_names()) + "}" in capsys.readouterr().out
     good, ldt, _ = files(tmp_path)
+    tm33 = tmp_path / "good.tm33"
+    usdies.write_profile(usdies.read_profile(good), tm33, format="tm33")
     for name in usdies.format_names():
-        source = good if name == "ies" else ldt
+        source = {"ies": good, "eulumdat": ldt, "tm33": tm33}[name]
         status, out, _ = run("inspect", "--json", "--format", name, str(source))
         assert status == 0 and json.loads(out)["format"] == name
     status, _, _ = run("inspect", "--format", "csv", str(good))

@@ -112,7 +112,7 @@ def test_the_pages_usage_runs_and_prints_the_analytic_figures(
 def test_the_pages_format_reads_to_the_analytic_intensity_and_flux(studio: Path) -> None:
     import studio_formats.gamma_csv  # noqa: F401  (registers the format)
 
-    assert usdies.format_names() == ("ies", "eulumdat", "gamma-csv")
+    assert usdies.format_names() == ("ies", "eulumdat", "tm33", "gamma-csv")
     assert usdies.format_for_path("a/b/SPOT.GCSV") == "gamma-csv"
     p = usdies.read_profile(studio)
     assert (p.format, p.version, p.symmetry) == ("gamma-csv", "gamma-csv",
@@ -228,7 +228,7 @@ print(json.dumps(out))
     assert run.returncode == 0, run.stderr
     out = json.loads(run.stdout.splitlines()[-1])
     assert out["at_import"] is False                      # lazily: not on import usdies
-    assert out["names"] == ["ies", "eulumdat", "gamma-csv"]
+    assert out["names"] == ["ies", "eulumdat", "tm33", "gamma-csv"]
     assert out["format"] == "gamma-csv" and out["ies"] == "ies"
     assert out["i45"] == 1350.0 and out["flux"] == pytest.approx(FLUX, rel=1e-12)
     ((category, message),) = out["warnings"]
@@ -288,16 +288,16 @@ def test_the_registry_refuses_what_would_make_two_formats_one(
                                "read": read_nothing, **fields}
     with pytest.raises(ValueError, match=match):
         register_format(Format(**args))  # type: ignore[arg-type]
-    assert usdies.format_names() == ("ies", "eulumdat")
+    assert usdies.format_names() == ("ies", "eulumdat", "tm33")
 
 
 def test_registering_the_same_format_again_does_nothing_and_unregistering_undoes_it(
         restore: None) -> None:
     fmt = Format("mine", "Mine", "Mine", (".mine",), sniff_nothing, read_nothing)
     assert register_format(fmt) is fmt and register_format(fmt) is fmt
-    assert usdies.format_names() == ("ies", "eulumdat", "mine") and fmt.write is None
+    assert usdies.format_names() == ("ies", "eulumdat", "tm33", "mine") and fmt.write is None
     assert unregister_format("mine") is fmt
-    assert usdies.format_names() == ("ies", "eulumdat")
+    assert usdies.format_names() == ("ies", "eulumdat", "tm33")
     with pytest.raises(FormatError, match="unknown format 'mine'"):
         unregister_format("mine")
 

@@ -32,7 +32,7 @@ def mismatch(p: usdies.PhotometricProfile) -> usdies.Diagnostic:
 
 # -- the registry -----------------------------------------------------------------------------
 def test_every_format_registers_name_suffixes_sniffer_reader_and_writer_once() -> None:
-    assert usdies.format_names() == tuple(usdies.FORMATS) == ("ies", "eulumdat")
+    assert usdies.format_names() == tuple(usdies.FORMATS) == ("ies", "eulumdat", "tm33")
     claimed = [s for f in usdies.FORMATS.values() for s in f.suffixes]
     assert len(claimed) == len(set(claimed)) and all(s == s.lower() for s in claimed)
     for name, fmt in usdies.FORMATS.items():
@@ -171,7 +171,7 @@ def test_content_that_could_be_either_format_goes_by_the_suffix(tmp_path: Path) 
     lines = LDT.read_bytes().split(b"\r\n")
     lines[0] = b"ACME [TEST] lab"
     data = b"\r\n".join(lines)
-    assert all(f.sniff(data[:4096]) for f in usdies.FORMATS.values())
+    assert all(usdies.FORMATS[f].sniff(data[:4096]) for f in ("ies", "eulumdat"))
     path = tmp_path / "either.ldt"
     path.write_bytes(data)
     p = usdies.read_profile(path, strict=True)

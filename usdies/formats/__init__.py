@@ -38,6 +38,9 @@ from . import ies
 from . import eulumdat
 
 # isort: split
+from . import tm33
+
+# isort: split
 from .eulumdat import write_ldt
 from .ies import write_ies
 
@@ -54,6 +57,7 @@ __all__ = [
     "ies",
     "read_profile",
     "register_format",
+    "tm33",
     "unregister_format",
     "write_ies",
     "write_ldt",
