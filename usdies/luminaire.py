@@ -13,7 +13,7 @@ IES TM-33); IES and EULUMDAT leave them empty. Needs nothing but the standard li
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ._frozen import quick_init
@@ -202,7 +202,7 @@ NO_LUMINAIRE = Luminaire()
 """A luminaire of which nothing is known (the default of a profile made without one)."""
 
 
-def keyword_luminaire(keywords: Iterable[tuple[str, str]], lamp_count: int,
+def keyword_luminaire(keywords: Sequence[tuple[str, str]], lamp_count: int,
                       lumens_per_lamp: float | None, input_watts: float) -> Luminaire:
     """The luminaire that LM-63 keywords (upper-case keys, as
     :attr:`~usdies.PhotometricProfile.keywords` holds them; the first of a repeated key
@@ -210,7 +210,9 @@ def keyword_luminaire(keywords: Iterable[tuple[str, str]], lamp_count: int,
     and ``[LUMCAT]``, one lamp set of `lamp_count` lamps of ``[LAMP]``, each of
     `lumens_per_lamp` lumens (None: absolute photometry), the set's flux their product, the
     wattage `input_watts` (watts)."""
-    first = dict(reversed(tuple(keywords)))
+    first = dict(keywords)
+    if len(first) < len(keywords):  # a key repeated: the first counts
+        first = dict(reversed(keywords))
     flux = None if lumens_per_lamp is None else lamp_count * lumens_per_lamp
     lamps = LampSet(lamp_count, first.get("LAMP") or "", flux, "", "", input_watts,
                     lumens_per_lamp)

@@ -5,8 +5,9 @@ A reader hands :func:`finish_candela` a :class:`RawCandela`, what it found: the 
 values as the file holds them and in the model's layout, the scale that turns them into
 candela, any TILT data, and where they are (the token stream they came from, for messages),
 with its format's :class:`CandelaWords`. A table about which there is nothing to say is
-scaled and returned in one multiplication (:func:`scaled_if_clean`, the common case); any
-other goes through every check, in order, each one's diagnostic or error worded and placed
+scaled and returned in one multiplication (:func:`scaled_if_clean`, the common case, which a
+reader may call first, before it makes the record); any other goes through every check, in
+order, each one's diagnostic or error worded and placed
 alike for every format. No message is made, nor any position looked for, unless one is
 needed.
 """
@@ -119,6 +120,9 @@ def finish_candela(rep: Reporter, raw: RawCandela) -> FloatArray:
     A table with no negative value is not searched for one, so the checked path pays a
     minimum and a maximum for the checks. Returns a C-contiguous array: ``raw.table`` itself,
     scaled and cleaned in place, when it is C-contiguous and writeable, else a new array.
+
+    The readers try :func:`scaled_if_clean` themselves first and make the record only when
+    it says no: a small file's read then pays nothing for it.
     """
     quick = scaled_if_clean(raw.table, raw.scale, raw.bounds, raw.plain and raw.tilt is None)
     if quick is not None:

@@ -39,9 +39,8 @@ from ..profile import (
     Symmetry,
     horizontal_symmetry,
     luminous_opening,
-    readonly,
 )
-from .candela import CandelaWords, RawCandela, finish_candela
+from .candela import CandelaWords, RawCandela, finish_candela, scaled_if_clean
 from .checks import (
     ANGLE_EPS,
     angle_pair_ok,
@@ -396,10 +395,12 @@ class _Reader:
         flux_scale = flux / 1000.0
         scale = flux_scale * factor
 
-        cand = finish_candela(rep, RawCandela(
-            raw_cd, table, scale, (lo, hi), plain_numbers(self.data, start),
-            _WORDS if h.sets else _WORDS_NO_SETS, (flux, factor, h.conv_line), toks, mc + ng,
-            scale_line=h.conv_line))
+        plain = plain_numbers(self.data, start)
+        # nearly every file: nothing to check, the table scaled without a record of it made
+        quick = scaled_if_clean(table, scale, (lo, hi), plain)
+        cand = quick if quick is not None else finish_candela(rep, RawCandela(
+            raw_cd, table, scale, (lo, hi), plain, _WORDS if h.sets else _WORDS_NO_SETS,
+            (flux, factor, h.conv_line), toks, mc + ng, scale_line=h.conv_line))
         first = h.sets[0] if h.sets else None
         # A negative lamp count marks absolute photometry: the flux is then the luminaire's.
         absolute = first is not None and first.count < 0
@@ -413,31 +414,36 @@ class _Reader:
             h.name, h.company, h.number, h.sets,
             None if per_lamp is None or declared is None else abs(declared),
             None if declared is None else h.lor / 100.0 * abs(declared), h.lor, h.dff)
-        mult = Multipliers(candela_multiplier=factor, ballast_factor=1.0,
-                           ballast_lamp_factor=None, future_use=None, file_generation_type=None,
-                           flux_scale=flux_scale, scale=scale)
+        # positional, in Multipliers' field order (see the IES reader)
+        mult = Multipliers(factor, 1.0, None, None, None, flux_scale, scale)
+        # the reader's own float64 arrays frozen where they are, the profile made positionally
+        # (see the IES reader)
+        gamma.setflags(write=False)
+        horiz.setflags(write=False)
+        cand.setflags(write=False)
+        c_all.setflags(write=False)
         return PhotometricProfile(
-            format="eulumdat",
-            version="EULUMDAT",
-            photometric_type=PhotometricType.C,
-            vertical_angles=readonly(gamma),
-            horizontal_angles=readonly(horiz),
-            candela=readonly(cand),
-            symmetry=sym,
-            units=LengthUnit.MILLIMETERS,
-            opening=_opening(h),
-            lamp_count=lamp_count,
-            lumens_per_lamp=per_lamp,
-            multipliers=mult,
-            input_watts=first.wattage if first is not None else 0.0,
-            tilt=None,
-            keywords=(),
-            labels=(),
-            eulumdat=h.model(readonly(c_all), factor),
-            source_path=self.src.path,
-            content=self.src.data,
-            diagnostics=tuple(rep.diagnostics),
-            luminaire=luminaire,
+            "eulumdat",                 # format
+            "EULUMDAT",                 # version
+            PhotometricType.C,          # photometric_type
+            gamma,                      # vertical_angles
+            horiz,                      # horizontal_angles
+            cand,                       # candela
+            sym,                        # symmetry
+            LengthUnit.MILLIMETERS,     # units
+            _opening(h),                # opening
+            lamp_count,                 # lamp_count
+            per_lamp,                   # lumens_per_lamp
+            mult,                       # multipliers
+            first.wattage if first is not None else 0.0,   # input_watts
+            None,                       # tilt
+            (),                         # keywords
+            (),                         # labels
+            h.model(c_all, factor),     # eulumdat
+            self.src.path,              # source_path
+            tuple(rep.diagnostics),     # diagnostics
+            self.src.data,              # content
+            luminaire,                  # luminaire
         )
 
     def _token_offset(self, start: int, k: int) -> int:

@@ -41,7 +41,7 @@ from ..profile import (
     luminous_opening,
     readonly,
 )
-from .candela import CandelaWords, RawCandela, finish_candela
+from .candela import CandelaWords, RawCandela, finish_candela, scaled_if_clean
 from .checks import (
     angle_pair_ok,
     check_angles,
@@ -461,50 +461,54 @@ class _Reader:
         old = version in ("LM-63-1986", "LM-63-1991")
         blp = third if old else None
         scale = multiplier * ballast * (third if old else 1.0)
-        cand = finish_candela(rep, RawCandela(
-            raw_cd, cand, scale, (lo, hi), plain_numbers(data, start),
-            _WORDS_BEFORE_1995 if old else _WORDS, (scale,), toks, first, scale_at=idx - 11,
-            tilt=tilt, tilt_at=self.start - 1))
+        plain = plain_numbers(data, start)
+        # nearly every file: nothing to check, the table scaled without a record of it made
+        quick = scaled_if_clean(cand, scale, (lo, hi), plain and tilt is None)
+        cand = quick if quick is not None else finish_candela(rep, RawCandela(
+            raw_cd, cand, scale, (lo, hi), plain, _WORDS_BEFORE_1995 if old else _WORDS,
+            (scale,), toks, first, scale_at=idx - 11, tilt=tilt, tilt_at=self.start - 1))
         if scale <= 0:
             rep.note("bad-multiplier", Severity.ERROR,
                      f"candela scale (multiplier x ballast factor) is {scale:g}; expected > 0",
                      self._offset(idx - 11))
+        # positional, in Multipliers' field order: candela multiplier, ballast factor,
+        # ballast-lamp factor, future use, file generation type, flux scale, scale
         mult = Multipliers(
-            candela_multiplier=multiplier,
-            ballast_factor=ballast,
-            ballast_lamp_factor=blp,
-            future_use=third if version in ("LM-63-1995", "LM-63-2002", "LM-63-unknown")
-            else None,
-            file_generation_type=third if version == "LM-63-2019" else None,
-            flux_scale=1.0,
-            scale=scale,
-        )
+            multiplier, ballast, blp,
+            third if version in ("LM-63-1995", "LM-63-2002", "LM-63-unknown") else None,
+            third if version == "LM-63-2019" else None, 1.0, scale)
         symmetry = self._symmetry(horiz, ptype, idx + nv)
         f = _FEET if units is LengthUnit.FEET else 1.0
         opening = luminous_opening(width * f, length * f, height * f)
         per_lamp = None if lumens < 0 else lumens
+        # the reader's own float64 arrays, frozen where they are (what readonly() does, without
+        # its calls); the profile made positionally, in PhotometricProfile's field order: by
+        # keyword, its 21 fields cost half a microsecond more a file
+        vert.setflags(write=False)
+        horiz.setflags(write=False)
+        cand.setflags(write=False)
         return PhotometricProfile(
-            format="ies",
-            version=version,
-            photometric_type=ptype,
-            vertical_angles=readonly(vert),
-            horizontal_angles=readonly(horiz),
-            candela=readonly(cand),
-            symmetry=symmetry,
-            units=units,
-            opening=opening,
-            lamp_count=lamps,
-            lumens_per_lamp=per_lamp,
-            multipliers=mult,
-            input_watts=watts,
-            tilt=tilt,
-            keywords=keywords,
-            labels=labels,
-            eulumdat=None,
-            source_path=self.src.path,
-            content=self.src.data,
-            diagnostics=tuple(rep.diagnostics),
-            luminaire=keyword_luminaire(keywords, lamps, per_lamp, watts),
+            "ies",                      # format
+            version,                    # version
+            ptype,                      # photometric_type
+            vert,                       # vertical_angles
+            horiz,                      # horizontal_angles
+            cand,                       # candela
+            symmetry,                   # symmetry
+            units,                      # units
+            opening,                    # opening
+            lamps,                      # lamp_count
+            per_lamp,                   # lumens_per_lamp
+            mult,                       # multipliers
+            watts,                      # input_watts
+            tilt,                       # tilt
+            keywords,                   # keywords
+            labels,                     # labels
+            None,                       # eulumdat
+            self.src.path,              # source_path
+            tuple(rep.diagnostics),     # diagnostics
+            self.src.data,              # content
+            keyword_luminaire(keywords, lamps, per_lamp, watts),   # luminaire
         )
 
     # -- helpers ---------------------------------------------------------------------------

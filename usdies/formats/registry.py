@@ -401,12 +401,14 @@ def read_profile(source: SourceLike, *, format: str | None = None,
         UsdiesError: the file cannot be read at all (missing, a directory, too large...).
         FormatPluginError: a plugin's reader failed (raised something but a UsdiesError).
     """
-    formats = _formats()
+    formats = _registry if _plugins_loaded else _formats()
     if format is not None and format.lower() not in formats:
         _unknown(format, source if isinstance(source, (str, os.PathLike)) else None)
     src = load_source(source)
     if format is not None:
-        return _read(formats[format.lower()], src, strict)
+        fmt = formats[format.lower()]
+        # usdies' own formats called straight (their reads are the benchmark's)
+        return _read(fmt, src, strict) if fmt.name in _foreign else fmt.read(src, strict=strict)
     named = _by_suffix(src.path) if src.path is not None else None
     if named is None:
         return _read(detect_format(src), src, strict)
