@@ -264,7 +264,7 @@ def _inside(path: str, roots: tuple[str, ...]) -> bool:
 
     Raises:
         UsdiesError: `path` kept changing as it was resolved (see
-            :func:`usdies.formats._common.real_path`)."""
+            :func:`usdies.formats.source.real_path`)."""
     from ..formats.source import real_path
 
     real = real_path(path)
