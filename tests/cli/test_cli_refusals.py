@@ -65,3 +65,9 @@ def test_blender_samples_must_be_positive(tmp_path: Path,
     code = main(["blender", str(tmp_path / "s.usda"), "-o", str(tmp_path / "s.blend"),
                  "--samples", "0"])   # a usage error
     assert code == 2 and "expected at least 1" in capsys.readouterr().err
+
+
+def test_validate_says_a_stage_it_cannot_open_as_an_error(tmp_path: Path) -> None:
+    missing = str(tmp_path / "missing.usda")
+    code, err = _run("validate", missing)
+    assert code == 1 and err.startswith(f"error: {missing}"), err

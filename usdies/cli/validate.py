@@ -13,7 +13,7 @@ import argparse
 from typing import Any, TextIO
 
 from ..errors import UsdiesError
-from ._common import Subparsers
+from ._common import Subparsers, fail
 
 __all__ = ["add_parser", "run"]
 
@@ -39,9 +39,8 @@ def run(args: argparse.Namespace, out: TextIO, err: TextIO) -> int:
     for path in args.stages:
         try:
             stage = open_stage(path)
-        except UsdiesError as exc:
-            print(str(exc), file=err)
-            status = 1
+        except UsdiesError as exc:   # (the error line every command prints)
+            status = fail(err, str(exc))
             continue
         errors = validate_stage(stage, builtin=not args.usdies_only)
         n_err = 0
