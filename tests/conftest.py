@@ -51,5 +51,5 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
             if module in modules:
                 item.add_marker(mark)
         name = f"{module}::{item.name}"
-        if any(name == s or name.startswith(s) if "::" in s else module == s for s in SLOW):
+        if any(name.startswith(s) if "::" in s else module == s for s in SLOW):
             item.add_marker("slow")

@@ -80,22 +80,13 @@ def test_cycles_renders_the_profile_usdies_means(processed, what: str) -> None: 
     # pi x inputs:intensity, its exposure and colour carried over (strength x 2^exposure)
     energy = math.pi * prim.GetAttribute("inputs:intensity").Get() \
         * 2.0 ** prim.GetAttribute("inputs:exposure").Get()
-    out = tmp / f"{path.rsplit('/', 1)[1]}.npy"
-    r = subprocess.run([exe, str(HARNESS), "--ies", ies, "--strength", repr(energy),
-                        "--height", str(HEIGHT), "--half-size", str(HALF), "--res", str(RES),
-                        "--samples", "1", "--out", str(out)],
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr[-2000:]
-    rendered = np.load(out) * LUMENS_PER_WATT                       # lux
+    rendered, local, geometry = _render_file(exe, Path(ies), energy,
+                                             tmp / f"{path.rsplit('/', 1)[1]}.npy",
+                                             height=HEIGHT, half=HALF, res=RES)
     # usdies' prediction from the original profile (row 0 at -Y, column 0 at -X)
     source = usdies.read_profile(source_file)
-    centres = -HALF + (np.arange(RES) + 0.5) * (2 * HALF / RES)
-    x, y = np.meshgrid(centres, centres)
-    v = np.stack([x, y, -np.full_like(x, HEIGHT)], axis=-1).reshape(-1, 3)
-    d = np.linalg.norm(v, axis=1)
-    local = v / d[:, None]                         # the light sits at (0, 0, H), unrotated
     m = 1.5 * tilt_factor(source, 30.0)
-    predicted = (usdies.intensity(source, local) * m * (HEIGHT / d) / d ** 2).reshape(RES, RES)
+    predicted = usdies.intensity(source, local.reshape(-1, 3)).reshape(RES, RES) * m * geometry
     peak = float(predicted.max())
     rms = float(np.sqrt(np.mean((rendered - predicted) ** 2))) / peak
     scale = float(rendered.sum() / predicted.sum())

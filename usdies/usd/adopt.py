@@ -158,8 +158,9 @@ def _factor(problems: list[str], prim: Any, light_type: str, normalize: bool,
     """Candela per unit of intensity x 2^exposure x Y x file candela (on the axis); with
     inputs:normalize off the emitter's area in world space (its transform's scale applied).
     None for a light type without one (UsdLux's rule: :func:`.interop.usdlux_factor`)."""
-    if normalize or usdlux_factor(light_type, normalize) is None:
-        return usdlux_factor(light_type, normalize)
+    normalized = usdlux_factor(light_type, True)
+    if normalize or normalized is None:
+        return normalized
     size = {"minimum": 0.0, "maximum": V.FLOAT_MAX}
 
     def dimension(name: str) -> float:

@@ -211,10 +211,12 @@ class _CyclesTable:
         self.wrap_low = bool(self.v[0] < 1e-5)
         self.wrap_high = bool(self.v[-1] > 180.0 - 1e-5)
 
-    def _rows(self, h: np.ndarray) -> np.ndarray:
-        """Plane `h`'s values (rows of the table), its index wrapped round the full circle."""
+    def wrapped(self, h: np.ndarray) -> np.ndarray:
+        """Plane indices `h` wrapped round the full circle (-1 is the plane before 360, which
+        is the 0 plane; one past the end is plane 1)."""
         nh = self.c.size
-        return self.t[np.where(h < 0, nh - 2, np.where(h >= nh, h - nh + 1, h))]
+        out: np.ndarray = np.where(h < 0, nh - 2, np.where(h >= nh, h - nh + 1, h))
+        return out
 
     def vertical(self, rows: np.ndarray, vi: np.ndarray, vf: np.ndarray) -> np.ndarray:
         """Each row of `rows` read at cell `vi` (broadcast), fraction `vf` along it."""
@@ -257,7 +259,7 @@ def cycles_reading(profile: PhotometricProfile, file_c: np.ndarray,
     inside = (v >= tab.v[0]) & (v < tab.v[-1]) & (h >= tab.c[0]) & (h < tab.c[-1])
     hi, hf = _cell(tab.c, h)
     vi, vf = _cell(tab.v, v)
-    planes = [tab.vertical(tab._rows(hi + k), vi[:, None], vf[:, None])[:, 0]
+    planes = [tab.vertical(tab.t[tab.wrapped(hi + k)], vi[:, None], vf[:, None])[:, 0]
               for k in (-1, 0, 1, 2)]
     out = np.maximum(_catmull_rom(planes[0], planes[1], planes[2], planes[3], hf), 0.0)
     result: np.ndarray = np.where(inside, out, 0.0).reshape(shape)
@@ -290,23 +292,22 @@ def _cycles_fluxes(profile: PhotometricProfile) -> tuple[float, float]:
     f_vf = (f_v - np.repeat(lo, x.size)) / np.repeat(hi_v - lo, x.size)
     f_g = np.radians(f_v)
     f_dg = np.radians(np.repeat(f_span, x.size)) * np.tile(w, nv - 1)
-    rows = tab.t
-    along = tab.vertical(rows, np.broadcast_to(vi, (nh, vi.size)),
-                         np.broadcast_to(vf, (nh, vf.size)))
-    front = tab.vertical(rows, np.broadcast_to(vi, (nh, vi.size)),
-                         np.broadcast_to(f_vf, (nh, f_vf.size)))
+    at = (np.broadcast_to(vi, (nh, vi.size)),)
+    along = tab.vertical(tab.t, *at, np.broadcast_to(vf, (nh, vf.size)))
+    front = tab.vertical(tab.t, *at, np.broadcast_to(f_vf, (nh, f_vf.size)))
+    # across the planes: every cell of C at once, its four planes wrapped round the circle
+    cells = np.arange(nh - 1)
+    near = [tab.wrapped(cells + k) for k in (-1, 0, 1, 2)]
+    dc = np.radians(np.diff(tab.c))
+    to_flux, to_projected = np.sin(g) * dg, np.sin(f_g) * np.cos(f_g) * f_dg
     flux = projected = 0.0
-    idx = np.arange(nh)
     for hf, hw in zip(x, w, strict=True):
-        for i in range(nh - 1):   # (a few hundred planes at most: one vector op each)
-            k = idx[[i - 1 if i > 0 else nh - 2, i, i + 1, i + 2 if i + 2 < nh else 1]]
-            dc = np.radians(tab.c[i + 1] - tab.c[i]) * hw
-            val = np.maximum(_catmull_rom(along[k[0]], along[k[1]], along[k[2]],
-                                          along[k[3]], hf), 0.0)
-            flux += dc * float(val @ (np.sin(g) * dg))
-            val = np.maximum(_catmull_rom(front[k[0]], front[k[1]], front[k[2]],
-                                          front[k[3]], hf), 0.0)
-            projected += dc * float(val @ (np.sin(f_g) * np.cos(f_g) * f_dg))
+        a, b, c, d = (along[n] for n in near)
+        val = np.maximum(_catmull_rom(a, b, c, d, hf), 0.0)
+        flux += hw * float(dc @ (val @ to_flux))
+        a, b, c, d = (front[n] for n in near)
+        val = np.maximum(_catmull_rom(a, b, c, d, hf), 0.0)
+        projected += hw * float(dc @ (val @ to_projected))
     return flux, projected
 
 
